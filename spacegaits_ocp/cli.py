@@ -17,6 +17,9 @@ from spacegaits_ocp.errors import InputError
 COMMAND_MODULES = [
     "solve",
     "compare",
+    "classify",
+    "contact",
+    "bodies",
 ]
 
 

@@ -1,0 +1,161 @@
+"""Physical checks of a solved biped gait, each with its value and tolerance.
+
+- ``reintegration``: an independent high-accuracy integration (scipy DOP853) of
+  the stance with the same piecewise-constant inputs agrees with the collocated
+  states (max abs error over mesh and collocation points).
+- ``dense_grf_unilateral``, ``dense_friction_cone``, ``dense_clearance``: the path
+  constraints hold on a dense grid of the integrated trajectory between the
+  collocation points (violation relative to the weight m g, clearance to l0).
+- ``impact_momentum``: angular momentum about the new stance foot is conserved
+  through the impact (relative error), computed from the pre-impact state and
+  the relabelled post-impact state.
+- ``impact_map``: the solved impact agrees with the model's explicit impact map.
+- ``impulse_cone``, ``liftoff``: the impulse is unilateral and in the cone, the
+  former stance foot lifts off.
+- ``passive_energy``: with u = 0 the stance conserves T + V from the gait's
+  initial state for the step time (relative drift).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from spacegaits_ocp.simulate.reintegrate import Reintegration, integrate_passive, reintegrate
+from spacegaits_ocp.solution import Solution
+
+
+@dataclass
+class Check:
+    """One physical check.
+
+    Attributes
+    ----------
+    name : str
+    value : float
+        The measured quantity (an error or a violation; smaller is better).
+    tolerance : float
+    unit : str
+    passed : bool
+    """
+
+    name: str
+    value: float
+    tolerance: float
+    unit: str = "-"
+
+    @property
+    def passed(self) -> bool:
+        return bool(np.isfinite(self.value) and self.value <= self.tolerance)
+
+    def to_dict(self) -> dict:
+        return {"value": float(self.value), "tolerance": float(self.tolerance), "unit": self.unit,
+                "passed": self.passed}
+
+
+@dataclass
+class CheckReport:
+    """All checks of a solution, and the per-interval data mesh refinement needs.
+
+    Attributes
+    ----------
+    checks : dict
+        name -> :class:`Check`.
+    reint : Reintegration
+    interval_violation : numpy.ndarray
+        (N,) largest relative path violation on the dense grid of each interval.
+    """
+
+    checks: dict
+    reint: Reintegration
+    interval_violation: np.ndarray
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.checks.values())
+
+    def failed(self) -> list[str]:
+        return [n for n, c in self.checks.items() if not c.passed]
+
+    def to_dict(self) -> dict:
+        return {n: c.to_dict() for n, c in self.checks.items()}
+
+
+def check_solution(sol: Solution, tolerances: dict, clearance: bool) -> CheckReport:
+    """Run every check on a solved biped gait.
+
+    Parameters
+    ----------
+    sol : Solution
+    tolerances : dict
+        The problem's ``[checks]`` table.
+    clearance : bool
+        Whether the swing foot must stay above the ground inside the step.
+    """
+    model, p, par = sol.model, sol.p, sol.params
+    stance = model.stance
+    reint = reintegrate(stance.ode, sol.mesh_times, sol.X, sol.collocation_times, sol.Xc, sol.U, p,
+                        dense_points=tolerances["dense_points"])
+    checks = {
+        "reintegration": Check("reintegration", reint.global_error, tolerances["state_tolerance"],
+                               "max abs state error [rad, m, rad/s, m/s]"),
+    }
+
+    # Path constraints on the dense grid of the integrated (physical) trajectory.
+    n = reint.t_dense.size
+    P = np.tile(p[:, None], n)
+    xdot = np.array(stance.ode.map(n)(reint.x_dense, reint.u_dense, P))
+    out = dict(zip(stance.outputs.name_out(),
+                   [np.array(o) for o in stance.outputs.map(n)(reint.x_dense, xdot, reint.u_dense, P)]))
+    weight = par.total_mass * par.gravity
+    Fx, Fy = out["grf"]
+    mu = par.friction
+    unilateral = np.maximum(-Fy, 0) / weight
+    cone = np.maximum(np.abs(Fx) - mu * Fy, 0) / weight
+    per_point = np.maximum(unilateral, cone)
+    ftol = tolerances["force_tolerance"]
+    checks["dense_grf_unilateral"] = Check("dense_grf_unilateral", float(unilateral.max()), ftol,
+                                           "max(-F_y)/(m g)")
+    checks["dense_friction_cone"] = Check("dense_friction_cone", float(cone.max()), ftol,
+                                          "max(|F_x| - mu F_y)/(m g)")
+    if clearance:
+        # The foot starts and ends on the ground: judge strictly inside the step.
+        inside = (reint.t_dense > sol.mesh_times[0]) & (reint.t_dense < sol.mesh_times[-1])
+        below = np.maximum(-out["swing_foot"][1], 0) / par.leg_length
+        below = np.where(inside, below, 0.0)
+        checks["dense_clearance"] = Check("dense_clearance", float(below.max()), ftol,
+                                          "max(-y_swing)/l0")
+        per_point = np.maximum(per_point, below)
+    interval_violation = np.zeros(sol.N)
+    np.maximum.at(interval_violation, reint.interval_dense, per_point)
+
+    # Impact: momentum, agreement with the explicit map, impulse and lift-off.
+    xT = sol.X[:, -1]
+    kin = model.kinematics(x=xT, p=p)
+    swing = np.array(kin["swing_foot"]).ravel()
+    H_pre = float(model.angular_momentum(xT, swing, p))
+    H_post = float(model.angular_momentum(sol.x_plus, np.zeros(2), p))
+    checks["impact_momentum"] = Check("impact_momentum", abs(H_post - H_pre) / max(abs(H_pre), 1e-12),
+                                      tolerances["momentum_tolerance"],
+                                      "|H+ - H-|/|H-| about the new stance foot")
+    x_plus_map, impulse_map, _ = model.impact(xT, p)
+    map_err = max(float(np.max(np.abs(np.array(x_plus_map).ravel() - sol.x_plus))),
+                  float(np.max(np.abs(np.array(impulse_map).ravel() - sol.impulse))))
+    checks["impact_map"] = Check("impact_map", map_err, tolerances["state_tolerance"],
+                                 "max |solved - explicit map| (state, impulse)")
+    lx, ly = sol.impulse
+    cone_imp = max(0.0, -ly, abs(lx) - mu * ly) / max(abs(ly), 1e-12)
+    checks["impulse_cone"] = Check("impulse_cone", cone_imp, 1e-6,
+                                   "max(-L_y, |L_x| - mu L_y)/|L_y|")
+    vy = float(sol.lifted_foot_velocity[1])
+    checks["liftoff"] = Check("liftoff", max(0.0, -vy), 0.0,
+                              "downward velocity of the former stance foot [m/s]")
+
+    # Passive stance conserves energy for any k.
+    t, xs = integrate_passive(stance.ode, sol.X[:, 0], sol.step_time, stance.nu, p)
+    E = np.array([sum(float(e) for e in stance.energy(xs[:, i], p)) for i in range(xs.shape[1])])
+    scale = max(abs(E[0]), float(np.max(np.abs(E))), 1e-12)
+    checks["passive_energy"] = Check("passive_energy", float(np.max(np.abs(E - E[0]))) / scale,
+                                     tolerances["energy_tolerance"], "max |E - E0| / |E0|, u = 0")
+    return CheckReport(checks=checks, reint=reint, interval_violation=interval_violation)

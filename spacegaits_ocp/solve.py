@@ -1,0 +1,299 @@
+"""Solve a problem file: multistart, mesh refinement, physical checks.
+
+The first mesh is solved from ``starts`` initial guesses (the analytic default,
+then seeded random variations), in parallel over ``workers`` processes; the best
+IPOPT-feasible result is kept.  Its mesh is refined, warm-started from the
+previous solution, until the re-integration error and the dense-grid path
+violations are under the problem's tolerances (or the mesh budget is spent).
+For J2 (``solver.warm_start = "auto"``) the first mesh is started from the J3
+optimum of the same problem, which removes most of J2's iterations.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from spacegaits_ocp.analysis.checks import CheckReport, check_solution
+from spacegaits_ocp.models.biped import BipedModel, build_biped
+from spacegaits_ocp.problem import Problem
+from spacegaits_ocp.solution import SolverInfo, Solution
+from spacegaits_ocp.transcription.biped_gait import PHASE, BipedGaitOCP
+from spacegaits_ocp.transcription.mesh import refine
+from spacegaits_ocp.transcription.nlp import NLPResult
+
+#: IPOPT options for a solve warm-started from a solution on another mesh.
+WARM_OPTIONS = {"mu_init": 1e-4, "bound_push": 1e-6, "bound_frac": 1e-6}
+
+
+@dataclass
+class SolveReport:
+    """Outcome of :func:`solve_problem`.
+
+    Attributes
+    ----------
+    problem : Problem
+    solution : Solution
+        The final gait (also when something failed: what was computed).
+    checks : CheckReport
+    success : bool
+        IPOPT succeeded on the final mesh and every check passed.
+    reason : str
+        Empty on success, else IPOPT's status and / or the failed checks.
+    history : list of dict
+        One entry per solve: mesh size, status, iterations, cost, errors.
+    starts : list of dict
+        One entry per multistart guess on the first mesh.
+    """
+
+    problem: Problem
+    solution: Solution
+    checks: CheckReport
+    success: bool
+    reason: str
+    history: list = field(default_factory=list)
+    starts: list = field(default_factory=list)
+
+
+def _log(progress, msg: str) -> None:
+    if progress:
+        progress(msg)
+
+
+def default_progress(msg: str) -> None:
+    sys.stderr.write(msg + "\n")
+    sys.stderr.flush()
+
+
+def ipopt_options(problem: Problem, warm: bool = False) -> dict:
+    s = problem["solver"]
+    opts = {"max_iter": s["max_iter"], "tol": s["tol"]}
+    if warm:
+        opts.update(WARM_OPTIONS)
+    return opts
+
+
+def extract(ocp: BipedGaitOCP, res: NLPResult, info: SolverInfo) -> Solution:
+    """The :class:`Solution` of an NLP result."""
+    grid = ocp.grid
+    Xc = res.block(f"{PHASE}.Xc")
+    X0 = res.block(f"{PHASE}.X")
+    if ocp.scheme.end_is_collocated:
+        X = np.hstack([X0[:, :1], Xc[:, ocp.scheme.degree - 1 :: ocp.scheme.degree]])
+    else:
+        X = X0
+    return Solution(
+        problem=ocp.problem.name,
+        cost=ocp.cost,
+        model=ocp.model,
+        params=ocp.params,
+        scheme=ocp.scheme,
+        fractions=grid.fractions.copy(),
+        step_time=float(res.block("T")[0, 0]),
+        stiffness=ocp.stiffness(res),
+        X=X,
+        Xc=Xc,
+        U=res.block(f"{PHASE}.U"),
+        impulse=res.block("impact.impulse").ravel(),
+        dqe_plus=res.block("impact.dqe_plus").ravel(),
+        costs=ocp.evaluate_costs(res.w),
+        solver=info,
+    )
+
+
+# ----------------------------------------------------------------- multistart
+_WORKER: dict = {}
+
+
+def _worker_init(problem: Problem, fractions: np.ndarray, cost: str | None) -> None:
+    model = build_biped()
+    ocp = BipedGaitOCP(problem, model, fractions, cost=cost)
+    build = ocp.nlp.build_solver(ipopt_options(problem), expand=problem["solver"]["expand"])
+    _WORKER.update(ocp=ocp, build=build)
+
+
+def _worker_solve(w0: np.ndarray):
+    res = _WORKER["ocp"].nlp.solve(w0)
+    return res.w, res.status, res.success, res.iterations, res.wall_time, res.time_function_eval, \
+        res.f, res.max_violation
+
+
+def _guesses(ocp: BipedGaitOCP, starts: int, seed: int, warm: Solution | None) -> list[np.ndarray]:
+    out = []
+    if warm is not None:
+        out.append(ocp.guess_from_solution(warm))
+    else:
+        out.append(ocp.guess_from_shape(ocp.default_shape()))
+    for i in range(1, starts):
+        rng = np.random.default_rng([seed, i])
+        out.append(ocp.guess_from_shape(ocp.random_shape(rng)))
+    return out
+
+
+def multistart(problem: Problem, model: BipedModel, fractions: np.ndarray, starts: int, workers: int,
+               seed: int, warm: Solution | None = None, cost: str | None = None, progress=None
+               ) -> tuple[BipedGaitOCP, NLPResult, list[dict], float]:
+    """Solve the first mesh from several guesses; returns (ocp, best result, per-start log, build s)."""
+    ocp = BipedGaitOCP(problem, model, fractions, cost=cost)
+    build = ocp.nlp.build_solver(ipopt_options(problem), expand=problem["solver"]["expand"])
+    guesses = _guesses(ocp, starts, seed, warm)
+    results: list[NLPResult] = []
+    log = []
+    if workers > 1 and len(guesses) > 1:
+        with ProcessPoolExecutor(max_workers=min(workers, len(guesses)), initializer=_worker_init,
+                                 initargs=(problem, fractions, cost)) as pool:
+            for i, out in enumerate(pool.map(_worker_solve, guesses)):
+                w, status, ok, it, wall, tf, f, viol = out
+                results.append(NLPResult(w=w, lam_w=np.zeros(0), lam_g=np.zeros(0), g=np.zeros(0), f=f,
+                                         status=status, success=ok, iterations=it, wall_time=wall,
+                                         time_function_eval=tf, max_violation=viol,
+                                         blocks=ocp.nlp.blocks))
+                _log(progress, f"  start {i + 1}/{len(guesses)}: {status}, objective {f:.6g}, "
+                     f"{it} iterations, {wall:.1f} s")
+    else:
+        for i, w0 in enumerate(guesses):
+            res = ocp.nlp.solve(w0)
+            results.append(res)
+            _log(progress, f"  start {i + 1}/{len(guesses)}: {res.status}, objective {res.f:.6g}, "
+                 f"{res.iterations} iterations, {res.wall_time:.1f} s")
+    for i, r in enumerate(results):
+        log.append({"start": i, "status": r.status, "success": r.success, "objective": r.f,
+                    "iterations": r.iterations, "wall_time_s": r.wall_time})
+    ok = [i for i, r in enumerate(results) if r.success]
+    best = min(ok, key=lambda i: results[i].f) if ok else min(
+        range(len(results)), key=lambda i: (results[i].max_violation, results[i].f))
+    results[best].blocks = ocp.nlp.blocks
+    best_res = results[best]
+    best_res.start_index = best  # type: ignore[attr-defined]
+    best_res.total_iterations = sum(r.iterations for r in results)  # type: ignore[attr-defined]
+    best_res.total_wall = sum(r.wall_time for r in results)  # type: ignore[attr-defined]
+    best_res.total_fun = sum(r.time_function_eval for r in results)  # type: ignore[attr-defined]
+    return ocp, best_res, log, build
+
+
+# ------------------------------------------------------------------ the solve
+def solve_problem(problem: Problem, starts: int | None = None, workers: int = 1, seed: int | None = None,
+                  model: BipedModel | None = None, warm: Solution | None = None,
+                  progress=default_progress) -> SolveReport:
+    """Solve a biped problem: multistart, refinement and checks.
+
+    Parameters
+    ----------
+    problem : Problem
+    starts, seed : int, optional
+        Override the file's ``solver.starts`` / ``solver.seed``.
+    workers : int
+        Processes for the multistart.
+    model : BipedModel, optional
+        Reuse built model Functions.
+    warm : Solution, optional
+        Start the first mesh from this solution (instead of the analytic guess).
+    progress : callable or None
+        Receives one line per step.
+    """
+    model = model or build_biped()
+    s = problem["solver"]
+    starts = s["starts"] if starts is None else starts
+    seed = s["seed"] if seed is None else seed
+    chk = problem["checks"]
+    N0 = problem["transcription"]["intervals"]
+    fractions = np.full(N0, 1.0 / N0)
+    history: list[dict] = []
+    t_build = t_wall = t_fun = 0.0
+    iters = 0
+
+    if warm is None and problem.cost == "J2" and s["warm_start"] in ("auto", "J3", "J1"):
+        pre = "J3" if s["warm_start"] in ("auto", "J3") else "J1"
+        _log(progress, f"{problem.name}: warm start, solving {pre} first")
+        ocp0, res0, _, b0 = multistart(problem, model, fractions, 1, 1, seed, cost=pre, progress=progress)
+        t_build += b0
+        t_wall += res0.wall_time
+        t_fun += res0.time_function_eval
+        iters += res0.iterations
+        history.append({"mesh": N0, "cost": pre, "status": res0.status, "iterations": res0.iterations,
+                        "objective": res0.f, "role": "warm start"})
+        warm = extract(ocp0, res0, SolverInfo(res0.status, res0.success, res0.iterations,
+                                              res0.wall_time, res0.time_function_eval))
+
+    _log(progress, f"{problem.name}: {problem.cost}, k {problem['stiffness']['mode']}, "
+         f"{starts} start(s) on {N0} intervals")
+    ocp, res, start_log, b = multistart(problem, model, fractions, starts, workers, seed, warm=warm,
+                                        progress=progress)
+    t_build += b
+    t_wall += res.total_wall
+    t_fun += res.total_fun
+    iters += res.total_iterations
+    meshes = [N0]
+    start_index = res.start_index
+
+    def info():
+        return SolverInfo(res.status, res.success, iters, t_wall, t_fun, t_build, list(meshes), starts,
+                          start_index)
+
+    sol = extract(ocp, res, info())
+    report = check_solution(sol, chk, problem["gait"]["clearance"])
+    history.append(_history_entry(sol, res, report))
+    _log(progress, _describe(sol, res, report))
+    for _ in range(chk["max_refinements"]):
+        if report.passed or not res.success:
+            break
+        new = refine(sol.fractions, report.reint.local_error, report.interval_violation,
+                     ocp.scheme.degree, chk["state_tolerance"], chk["force_tolerance"], chk["max_intervals"])
+        if new is None:
+            _log(progress, "  mesh budget (checks.max_intervals) spent")
+            break
+        ocp = BipedGaitOCP(problem, model, new)
+        t_build += ocp.nlp.build_solver(ipopt_options(problem, warm=True), expand=s["expand"])
+        res = ocp.nlp.solve(ocp.guess_from_solution(sol))
+        if not res.success:
+            # A cold start on the refined mesh before giving up.
+            res = ocp.nlp.solve(ocp.guess_from_solution(sol))
+        t_wall += res.wall_time
+        t_fun += res.time_function_eval
+        iters += res.iterations
+        meshes.append(len(new))
+        sol = extract(ocp, res, info())
+        report = check_solution(sol, chk, problem["gait"]["clearance"])
+        history.append(_history_entry(sol, res, report))
+        _log(progress, _describe(sol, res, report))
+    sol.solver = info()
+    reasons = []
+    if not res.success:
+        reasons.append(f"IPOPT: {res.status}")
+    failed = report.failed()
+    if failed:
+        reasons.append("failed checks: " + ", ".join(
+            f"{n} ({report.checks[n].value:.3g} > {report.checks[n].tolerance:.3g})" for n in failed))
+    return SolveReport(problem=problem, solution=sol, checks=report, success=not reasons,
+                       reason="; ".join(reasons), history=history, starts=start_log)
+
+
+def _history_entry(sol: Solution, res: NLPResult, report: CheckReport) -> dict:
+    return {
+        "mesh": sol.N,
+        "cost": sol.cost,
+        "status": res.status,
+        "iterations": res.iterations,
+        "objective": res.f,
+        "wall_time_s": res.wall_time,
+        "reintegration_error": report.checks["reintegration"].value,
+        "max_dense_violation": float(report.interval_violation.max()),
+        "checks_passed": report.passed,
+    }
+
+
+def _describe(sol: Solution, res: NLPResult, report: CheckReport) -> str:
+    return (f"  mesh {sol.N}: {res.status}, {sol.cost} = {sol.costs[sol.cost]:.6g}, k = {sol.stiffness:.1f} N/m, "
+            f"re-integration error {report.checks['reintegration'].value:.2e}, "
+            f"dense violation {report.interval_violation.max():.2e}, "
+            + ("checks passed" if report.passed else "failed: " + ", ".join(report.failed())))
+
+
+def timed(fn, *args, **kwargs):
+    t0 = time.perf_counter()
+    out = fn(*args, **kwargs)
+    return out, time.perf_counter() - t0

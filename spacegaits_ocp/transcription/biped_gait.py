@@ -1,0 +1,293 @@
+"""Periodic walking gait of the compliant biped as a direct-collocation NLP.
+
+Notation
+--------
+One single-support phase of duration T [s] on N mesh intervals (``fractions``),
+collocated as in :mod:`spacegaits_ocp.transcription.collocation`; x = (q, dq)
+(10,), u (4,), p (8,) = robot constants and the stiffness k [N/m].
+The swing foot strikes at t = T; the impact map in implicit form links x(T) to
+x(0) (periodicity x(0) = Delta(x(T))) through the post-impact extended velocity
+dqe+ (7,) and the ground impulse Lambda (2,) [N s].
+
+Decision vector, in order (block names):
+``T`` (1,), ``k`` (1,) when the stiffness is free, then the phase blocks
+``single_support.X`` / ``.Xc`` / ``.U`` / ``.A0`` (/ ``.A1`` for Legendre),
+``impact.dqe_plus`` (7,), ``impact.impulse`` (2,), and for J2 / J3 the slacks
+``single_support.power_pos`` / ``.power_neg`` (4, N d).
+
+Constraints: collocated dynamics; impact equations and periodicity; stance
+GRF unilateral and in the friction cone at every collocation point and at both
+ends of every interval (with that interval's input); swing foot at or above
+the ground (switchable); swing foot on the ground and moving down at t = T;
+impulse unilateral and in the cone; former stance foot lifting off; speed
+window L / T; leg deflection, torso angle, theta monotonic, input and time bounds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from spacegaits_ocp.costs import CostExpressions, build_costs
+from spacegaits_ocp.models.biped import BipedModel, BipedParameters
+from spacegaits_ocp.problem import Problem
+from spacegaits_ocp.transcription.collocation import CollocationScheme, PhaseGrid
+from spacegaits_ocp.transcription.nlp import NLP, NLPResult
+
+PHASE = "single_support"
+
+
+def robot_parameters(problem: Problem) -> BipedParameters:
+    """The robot table of a problem file as :class:`BipedParameters`."""
+    return BipedParameters(**problem["robot"])
+
+
+@dataclass
+class GuessShape:
+    """Knobs of the analytic initial guess (varied by the multistart).
+
+    Attributes
+    ----------
+    step_time : float
+        T [s].
+    speed : float
+        L / T [m/s].
+    stiffness : float
+        k [N/m].
+    swing_retraction : float
+        Mid-step shortening of the swing leg [m] (foot clearance).
+    stance_compression : float
+        Mid-step compression of the stance leg [m].
+    torso_lean : float
+        Constant torso angle phi_T [rad].
+    """
+
+    step_time: float
+    speed: float
+    stiffness: float
+    swing_retraction: float = 0.05
+    stance_compression: float = 0.0
+    torso_lean: float = 0.0
+
+
+class BipedGaitOCP:
+    """The biped's periodic-gait NLP for one problem, cost and mesh.
+
+    Parameters
+    ----------
+    problem : Problem
+    model : BipedModel
+    fractions : numpy.ndarray
+        (N,) mesh-interval lengths as fractions of T.
+    cost : str, optional
+        Overrides the problem's cost (used for warm starts).
+    """
+
+    def __init__(self, problem: Problem, model: BipedModel, fractions, cost: str | None = None):
+        self.problem = problem
+        self.model = model
+        self.params = robot_parameters(problem)
+        self.cost = cost or problem.cost
+        tr = problem["transcription"]
+        self.scheme = CollocationScheme.make(tr["scheme"], tr["degree"])
+        self.fractions = np.asarray(fractions, dtype=float)
+        self.k_free = problem["stiffness"]["mode"] == "free"
+        self.nlp = NLP()
+        self._build()
+
+    # ------------------------------------------------------------------ build
+    def _build(self) -> None:
+        pr, nlp, par = self.problem, self.nlp, self.params
+        gait, act, st = pr["gait"], pr["actuators"], pr["stiffness"]
+        mu = par.friction
+        T = nlp.variable("T", 1, gait["step_time_min"], gait["step_time_max"], 0.6)
+        if self.k_free:
+            k = nlp.variable("k", 1, st["min"], st["max"], st["value"])
+        else:
+            k = ca.MX(st["value"])
+        p = ca.vertcat(ca.DM(par.vector(0.0)[:-1]), k)
+        self.T_sym, self.k_sym, self.p_sym = T, k, p
+
+        defl = gait["leg_deflection_max"]
+        x_lb = np.array([-np.pi, -np.pi, -defl, -defl, -np.pi / 2] + [-np.inf] * 5)
+        x_ub = np.array([np.pi, np.pi, defl, defl, np.pi / 2] + [np.inf] * 5)
+        if gait["theta_increasing"]:
+            x_lb[9] = 0.0
+        tau, force = act["torque_max"], act["force_max"]
+        u_b = np.array([tau, tau, force, force])
+        grid = PhaseGrid.build(nlp, self.model.stance, self.scheme, self.fractions, T, p,
+                               (x_lb, x_ub), (-u_b, u_b), prefix=PHASE)
+        self.grid = grid
+
+        # Path constraints at every collocation point and interval end.
+        ev = grid.eval_points()
+        out = grid.map_outputs(ev.x, ev.xdot, ev.u)
+        Fx, Fy = out["grf"][0, :], out["grf"][1, :]
+        nlp.constraint("grf.unilateral", Fy, 0, np.inf)
+        nlp.constraint("grf.friction_cone", ca.vertcat(Fx - mu * Fy, -Fx - mu * Fy), -np.inf, 0)
+        if gait["clearance"]:
+            nlp.constraint("swing_foot.clearance", out["swing_foot"][1, :], 0, np.inf)
+        phi_t = ev.x[4, :] - ev.x[0, :]
+        a = gait["torso_angle_max"]
+        nlp.constraint("torso.angle", phi_t, -a, a)
+
+        # Impact and periodicity.
+        xT = grid.X[:, -1]
+        dqe = nlp.variable("impact.dqe_plus", 7)
+        lam = nlp.variable("impact.impulse", 2)
+        nlp.constraint("impact.equations", self.model.impact_residual(xT, dqe, lam, p), 0, 0)
+        x_plus, lifted = self.model.impact_post(xT, dqe)
+        nlp.constraint("periodicity", grid.X[:, 0] - x_plus, 0, 0)
+        nlp.constraint("impulse.unilateral", lam[1], 0, np.inf)
+        nlp.constraint("impulse.friction_cone", ca.vertcat(lam[0] - mu * lam[1], -lam[0] - mu * lam[1]),
+                       -np.inf, 0)
+        nlp.constraint("liftoff", lifted[1], gait["liftoff_velocity_min"], np.inf)
+        kin = self.model.kinematics(x=xT, p=p)
+        swing_T, swing_vT = kin["swing_foot"], kin["swing_foot_velocity"]
+        nlp.constraint("touchdown.height", swing_T[1], 0, 0)
+        nlp.constraint("touchdown.velocity", swing_vT[1], -np.inf, -gait["touchdown_velocity_min"])
+        L = swing_T[0]
+        nlp.constraint("speed.min", L - gait["speed_min"] * T, 0, np.inf)
+        nlp.constraint("speed.max", gait["speed_max"] * T - L, 0, np.inf)
+        self.step_length = L
+
+        weight = par.total_mass * par.gravity
+        self.costs: CostExpressions = build_costs(nlp, grid, self.cost, pr[""]["gamma"], weight, L)
+        nlp.minimize(self.costs.objective)
+        self._cost_fn = nlp.function("costs", ca.vertcat(self.costs.J1, self.costs.J2, self.costs.J3))
+
+    # ----------------------------------------------------------- numbers out
+    def evaluate_costs(self, w: np.ndarray) -> dict[str, float]:
+        """J1, J2, J3 of a decision vector (J2 as the quadrature of |P|)."""
+        vals = np.array(self._cost_fn(w)).ravel()
+        return {"J1": float(vals[0]), "J2": float(vals[1]), "J3": float(vals[2])}
+
+    def stiffness(self, res: NLPResult) -> float:
+        return float(res.block("k")[0, 0]) if self.k_free else float(self.problem["stiffness"]["value"])
+
+    # ------------------------------------------------------- initial guesses
+    def default_shape(self) -> GuessShape:
+        g = self.problem["gait"]
+        st = self.problem["stiffness"]
+        T = float(np.clip(0.45, g["step_time_min"], g["step_time_max"]))
+        return GuessShape(step_time=T, speed=0.5 * (g["speed_min"] + g["speed_max"]),
+                          stiffness=st["value"])
+
+    def random_shape(self, rng: np.random.Generator) -> GuessShape:
+        g = self.problem["gait"]
+        st = self.problem["stiffness"]
+        T = float(np.clip(rng.uniform(0.4, 0.9), g["step_time_min"], g["step_time_max"]))
+        if self.k_free:
+            lo, hi = max(st["min"], 100.0), max(st["max"], 100.0)
+            k = float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if hi > lo else lo
+        else:
+            k = st["value"]
+        return GuessShape(
+            step_time=T,
+            speed=float(rng.uniform(g["speed_min"], g["speed_max"])),
+            stiffness=k,
+            swing_retraction=float(rng.uniform(0.01, 0.12)),
+            stance_compression=float(rng.uniform(0.0, 0.06)),
+            torso_lean=float(rng.uniform(-0.15, 0.15)),
+        )
+
+    def guess_from_shape(self, shape: GuessShape) -> np.ndarray:
+        """Decision vector of a symmetric analytic gait (legs swap angles over the step)."""
+        par = self.params
+        l0 = par.leg_length
+        T = shape.step_time
+        L = shape.speed * T
+        alpha = float(np.arcsin(min(0.95, L / (2 * l0))))
+        times = self.grid.times(T)
+        vals = {}
+
+        def state(t):
+            s = np.asarray(t) / T
+            theta = -alpha + 2 * alpha * s
+            theta_w = alpha - 2 * alpha * s
+            phi = shape.torso_lean + 0 * s
+            bump = np.sin(np.pi * s)
+            q3 = -shape.stance_compression * bump
+            q4 = -shape.swing_retraction * bump
+            q = np.vstack([theta - phi, theta_w - phi, q3, q4, theta])
+            dbump = np.pi / T * np.cos(np.pi * s)
+            dq = np.vstack([2 * alpha / T + 0 * s, -2 * alpha / T + 0 * s,
+                            -shape.stance_compression * dbump, -shape.swing_retraction * dbump,
+                            2 * alpha / T + 0 * s])
+            return np.vstack([q, dq])
+
+        Xmesh = state(times["mesh"])
+        Xc = state(times["collocation"])
+        N = self.grid.N
+        U = np.zeros((4, N))
+        U[2, :] = par.total_mass * par.gravity - shape.stiffness * (-shape.stance_compression)
+        U = np.clip(U, -self.problem["actuators"]["force_max"], self.problem["actuators"]["force_max"])
+        p = par.vector(shape.stiffness)
+        ode = self.model.stance.ode
+        A0 = np.array(ode.map(N)(Xmesh[:, :N], U, np.tile(p[:, None], N)))
+        vals["T"] = T
+        if self.k_free:
+            vals["k"] = shape.stiffness
+        vals[f"{PHASE}.X"] = Xmesh[:, :1] if self.scheme.end_is_collocated else Xmesh
+        vals[f"{PHASE}.Xc"] = Xc
+        vals[f"{PHASE}.U"] = U
+        vals[f"{PHASE}.A0"] = A0
+        if not self.scheme.end_is_collocated:
+            vals[f"{PHASE}.A1"] = np.array(ode.map(N)(Xmesh[:, 1:], U, np.tile(p[:, None], N)))
+        xT = Xmesh[:, -1]
+        _, impulse, lifted = self.model.impact(xT, p)
+        vals["impact.impulse"] = np.array(impulse).ravel()
+        vals["impact.dqe_plus"] = self._extended_velocity(xT, p)
+        self._fill_slacks(vals, Xc, U, p)
+        return self.nlp.vector(vals)
+
+    def _extended_velocity(self, xT, p) -> np.ndarray:
+        x_plus, _, lifted = self.model.impact(xT, p)
+        dq_plus_relabelled = np.array(x_plus).ravel()[5:]
+        from spacegaits_ocp.models.biped import RELABEL
+
+        dq_plus = np.linalg.solve(RELABEL, dq_plus_relabelled)
+        return np.r_[dq_plus, np.array(lifted).ravel()]
+
+    def _fill_slacks(self, vals, Xc, U, p) -> None:
+        name = f"{PHASE}.power_pos"
+        if name not in self.nlp.blocks:
+            return
+        d = self.scheme.degree
+        Uc = np.repeat(U, d, axis=1)
+        P = Uc * Xc[5:9, :]
+        vals[name] = np.maximum(P, 0)
+        vals[f"{PHASE}.power_neg"] = np.maximum(-P, 0)
+
+    def guess_from_solution(self, sol) -> np.ndarray:
+        """Decision vector on this mesh from a :class:`~spacegaits_ocp.solution.Solution`
+        (of any mesh, scheme or cost): states interpolated by the solution's polynomials,
+        inputs sampled piecewise constant."""
+        T = sol.step_time
+        times = self.grid.times(T)
+        N = self.grid.N
+        mids = 0.5 * (times["mesh"][:-1] + times["mesh"][1:])
+        vals = {"T": T}
+        if self.k_free:
+            st = self.problem["stiffness"]
+            vals["k"] = float(np.clip(sol.stiffness, st["min"], st["max"]))
+            k = vals["k"]
+        else:
+            k = self.problem["stiffness"]["value"]
+        p = self.params.vector(k)
+        Xmesh = sol.sample_states(times["mesh"])
+        Xc = sol.sample_states(times["collocation"])
+        U = sol.sample_inputs(mids)
+        ode = self.model.stance.ode
+        vals[f"{PHASE}.X"] = Xmesh[:, :1] if self.scheme.end_is_collocated else Xmesh
+        vals[f"{PHASE}.Xc"] = Xc
+        vals[f"{PHASE}.U"] = U
+        vals[f"{PHASE}.A0"] = np.array(ode.map(N)(Xmesh[:, :N], U, np.tile(p[:, None], N)))
+        if not self.scheme.end_is_collocated:
+            vals[f"{PHASE}.A1"] = np.array(ode.map(N)(Xmesh[:, 1:], U, np.tile(p[:, None], N)))
+        vals["impact.impulse"] = sol.impulse
+        vals["impact.dqe_plus"] = sol.dqe_plus
+        self._fill_slacks(vals, Xc, U, p)
+        return self.nlp.vector(vals)

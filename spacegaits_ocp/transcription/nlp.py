@@ -1,0 +1,234 @@
+"""A nonlinear program assembled from named blocks, solved with IPOPT.
+
+Notation
+--------
+w        the decision vector: the blocks in the order they were declared, each
+         block stored column-major (``casadi.MX.sym(name, rows, cols)``).
+g        the constraint vector: the named constraint groups in declaration order.
+lbw, ubw, lbg, ubg   bounds of the same shapes.
+
+Values are read back by block name (:meth:`NLPResult.block`), never by stride.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+
+def _fit(value, shape: tuple[int, int]) -> np.ndarray:
+    """A scalar broadcast to ``shape``, or an array of exactly ``shape[0] * shape[1]`` entries."""
+    a = np.asarray(value, dtype=float)
+    if a.size == 1:
+        return np.full(shape, float(a.ravel()[0]))
+    if a.size != shape[0] * shape[1]:
+        raise ValueError(f"value of {a.shape} does not fit a block of shape {shape}")
+    return a.reshape(shape, order="F") if a.ndim == 1 else a.reshape(shape).copy()
+
+
+@dataclass
+class _Block:
+    name: str
+    sym: ca.MX
+    shape: tuple[int, int]
+    offset: int
+    lb: np.ndarray
+    ub: np.ndarray
+    init: np.ndarray
+
+    @property
+    def size(self) -> int:
+        return self.shape[0] * self.shape[1]
+
+
+@dataclass
+class NLPResult:
+    """What one IPOPT run returned.
+
+    Attributes
+    ----------
+    w : numpy.ndarray
+        Decision vector at the solution.
+    lam_w, lam_g : numpy.ndarray
+        Multipliers of the bounds and constraints.
+    g : numpy.ndarray
+        Constraint values at the solution.
+    f : float
+        Objective value.
+    status : str
+        IPOPT's return status (``Solve_Succeeded``, ``Infeasible_Problem_Detected``, ...).
+    success : bool
+        IPOPT reported success (``Solve_Succeeded`` or ``Solved_To_Acceptable_Level``).
+    iterations : int
+    wall_time : float
+        Wall time of the solver call [s].
+    time_function_eval : float
+        Wall time spent in function evaluations (objective, constraints,
+        derivatives) [s], from ``solver.stats()``.
+    max_violation : float
+        Largest constraint or bound violation at the solution.
+    """
+
+    w: np.ndarray
+    lam_w: np.ndarray
+    lam_g: np.ndarray
+    g: np.ndarray
+    f: float
+    status: str
+    success: bool
+    iterations: int
+    wall_time: float
+    time_function_eval: float
+    max_violation: float
+    blocks: dict = field(repr=False, default_factory=dict)
+
+    def block(self, name: str) -> np.ndarray:
+        """Value of a named block, with its declared shape."""
+        b = self.blocks[name]
+        return self.w[b.offset : b.offset + b.size].reshape(b.shape, order="F")
+
+
+class NLP:
+    """Builder of an NLP from named variable blocks and constraint groups."""
+
+    def __init__(self):
+        self._blocks: dict[str, _Block] = {}
+        self._size = 0
+        self._g: list[tuple[str, ca.MX, np.ndarray, np.ndarray]] = []
+        self._f = ca.MX(0)
+        self._solver = None
+
+    # ----- declaration -----
+    def variable(self, name: str, shape, lb=-np.inf, ub=np.inf, init=0.0) -> ca.MX:
+        """Declare a block of decision variables; returns its MX symbol (shape)."""
+        if name in self._blocks:
+            raise ValueError(f"variable block {name!r} declared twice")
+        shape = (shape, 1) if isinstance(shape, int) else tuple(shape)
+        sym = ca.MX.sym(name, *shape)
+        self._blocks[name] = _Block(name, sym, shape, self._size, _fit(lb, shape), _fit(ub, shape),
+                                    _fit(init, shape))
+        self._size += shape[0] * shape[1]
+        return sym
+
+    def constraint(self, name: str, expr, lb, ub) -> None:
+        """Add ``lb <= expr <= ub`` (expr flattened column-major)."""
+        expr = ca.vec(ca.MX(expr)) if not isinstance(expr, ca.MX) else ca.vec(expr)
+        n = expr.shape[0]
+        self._g.append((name, expr, np.broadcast_to(np.asarray(lb, float), (n,)).copy(),
+                        np.broadcast_to(np.asarray(ub, float), (n,)).copy()))
+
+    def minimize(self, f) -> None:
+        self._f = ca.MX(f)
+
+    # ----- access -----
+    @property
+    def blocks(self) -> dict[str, _Block]:
+        return self._blocks
+
+    def set_bounds(self, name: str, lb=None, ub=None) -> None:
+        b = self._blocks[name]
+        if lb is not None:
+            b.lb = _fit(lb, b.shape)
+        if ub is not None:
+            b.ub = _fit(ub, b.shape)
+
+    def set_initial(self, name: str, value) -> None:
+        b = self._blocks[name]
+        b.init = _fit(value, b.shape)
+
+    def initial_vector(self) -> np.ndarray:
+        return np.concatenate([b.init.ravel(order="F") for b in self._blocks.values()])
+
+    def vector(self, values: dict[str, np.ndarray]) -> np.ndarray:
+        """Decision vector from block values (missing blocks take their initial value)."""
+        parts = []
+        for name, b in self._blocks.items():
+            parts.append(_fit(values.get(name, b.init), b.shape).ravel(order="F"))
+        return np.concatenate(parts)
+
+    def w_sym(self) -> ca.MX:
+        return ca.vertcat(*[ca.vec(b.sym) for b in self._blocks.values()])
+
+    def g_sym(self) -> ca.MX:
+        return ca.vertcat(*[e for _, e, _, _ in self._g])
+
+    def constraint_groups(self) -> list[tuple[str, int, int]]:
+        """(name, offset, size) of every constraint group."""
+        out, off = [], 0
+        for name, e, _, _ in self._g:
+            out.append((name, off, e.shape[0]))
+            off += e.shape[0]
+        return out
+
+    def function(self, name: str, expr) -> ca.Function:
+        """A Function of the decision vector w, e.g. to evaluate a cost on a solution."""
+        return ca.Function(name, [self.w_sym()], [expr])
+
+    # ----- solving -----
+    def build_solver(self, ipopt_options: dict | None = None, expand: bool = True) -> float:
+        """Create the IPOPT solver; returns the build time [s]."""
+        t0 = time.perf_counter()
+        nlp = {"x": self.w_sym(), "f": self._f, "g": self.g_sym()}
+        opts = {
+            "expand": expand,
+            "record_time": True,
+            "print_time": False,
+            "ipopt": {
+                "print_level": 0,
+                "sb": "yes",
+                "max_iter": 3000,
+                "tol": 1e-8,
+                "hessian_approximation": "exact",
+                "linear_solver": "mumps",
+            },
+        }
+        if ipopt_options:
+            opts["ipopt"].update(ipopt_options)
+        self._solver = ca.nlpsol("gait_nlp", "ipopt", nlp, opts)
+        self._lbg = np.concatenate([lb for _, _, lb, _ in self._g])
+        self._ubg = np.concatenate([ub for _, _, _, ub in self._g])
+        return time.perf_counter() - t0
+
+    def solve(self, w0: np.ndarray | None = None, lam_g0=None, lam_w0=None) -> NLPResult:
+        if self._solver is None:
+            self.build_solver()
+        lbw = np.concatenate([b.lb.ravel(order="F") for b in self._blocks.values()])
+        ubw = np.concatenate([b.ub.ravel(order="F") for b in self._blocks.values()])
+        w0 = self.initial_vector() if w0 is None else np.asarray(w0, float)
+        w0 = np.clip(w0, lbw, ubw)
+        args = dict(x0=w0, lbx=lbw, ubx=ubw, lbg=self._lbg, ubg=self._ubg)
+        if lam_g0 is not None:
+            args["lam_g0"] = lam_g0
+        if lam_w0 is not None:
+            args["lam_x0"] = lam_w0
+        t0 = time.perf_counter()
+        sol = self._solver(**args)
+        wall = time.perf_counter() - t0
+        st = self._solver.stats()
+        w = np.array(sol["x"]).ravel()
+        g = np.array(sol["g"]).ravel()
+        viol = max(
+            float(np.max(np.r_[0.0, self._lbg - g, g - self._ubg])),
+            float(np.max(np.r_[0.0, lbw - w, w - ubw])),
+        )
+        t_fun = sum(
+            v for key, v in st.items() if key.startswith("t_wall_nlp_") and isinstance(v, float)
+        )
+        status = str(st.get("return_status", "unknown"))
+        return NLPResult(
+            w=w,
+            lam_w=np.array(sol["lam_x"]).ravel(),
+            lam_g=np.array(sol["lam_g"]).ravel(),
+            g=g,
+            f=float(sol["f"]),
+            status=status,
+            success=status in ("Solve_Succeeded", "Solved_To_Acceptable_Level"),
+            iterations=int(st.get("iter_count", -1)),
+            wall_time=wall,
+            time_function_eval=t_fun,
+            max_violation=viol,
+            blocks=self._blocks,
+        )
