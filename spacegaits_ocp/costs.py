@@ -16,10 +16,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from spacegaits_ocp.models.phase import Phase
 from spacegaits_ocp.transcription.collocation import PhaseGrid
 from spacegaits_ocp.transcription.nlp import NLP
 
 COST_NAMES = ("J1", "J2", "J3")
+#: Speed [m/s] that turns the weight m g into a typical actuator power (slack scaling).
+POWER_SPEED = 0.1
 
 
 @dataclass
@@ -44,39 +47,53 @@ class CostExpressions:
         return {"J1": self.J1, "J2": self.J2, "J3": self.J3}
 
 
+def energy_integrand(phase: Phase) -> ca.Function:
+    """``integrand(x, xdot, u, p) -> [sum_i u_i^2, P_1 .. P_nu]`` (1 + nu,).
+
+    P is the phase's ``power`` output: the mechanical power of each actuator [W].
+    """
+    x, xdot, u, p = (ca.SX.sym(n, phase.outputs.size1_in(i)) for i, n in enumerate(("x", "xdot", "u", "p")))
+    power = phase.outputs(x=x, xdot=xdot, u=u, p=p)["power"]
+    return ca.Function(f"{phase.name}_energy_integrand", [x, xdot, u, p],
+                       [ca.vertcat(ca.sumsqr(u), power)], ["x", "xdot", "u", "p"], ["l"])
+
+
 def heat_integral(grid: PhaseGrid) -> ca.MX:
-    """int_0^T sum_i u_i^2 dt, exact for the piecewise-constant inputs [N^2 s]."""
-    return ca.sum2(grid.h * ca.sum1(grid.U**2))
+    """int_0^T sum_i u_i^2 dt by the collocation quadrature [N^2 s] (exact: u is constant
+    on each interval and the weights of an interval sum to its length)."""
+    return ca.sum2(grid.weights * grid.integrand_values[0, :])
 
 
 def power_at_collocation(grid: PhaseGrid) -> ca.MX:
-    """(nu, N d) actuator powers P at the collocation points [W] (the phase's ``power`` output)."""
-    n = grid.Xc.shape[1]
-    u_c = ca.repmat(grid.U, grid.scheme.degree, 1).reshape((grid.phase.nu, n))
-    return grid.map_outputs(grid.Xc, grid.Xdot_c, u_c)["power"]
+    """(nu, N d) actuator powers P at the collocation points [W]."""
+    return grid.integrand_values[1:, :]
 
 
 def absolute_power_integral(grid: PhaseGrid) -> ca.MX:
     """int_0^T sum_i |P_i| dt by the collocation quadrature [J] (non-smooth; for evaluation)."""
-    return ca.sum2(grid.quadrature_weights() * ca.sum1(ca.fabs(power_at_collocation(grid))))
+    return ca.sum2(grid.weights * ca.sum1(ca.fabs(power_at_collocation(grid))))
 
 
-def absolute_power_integral_slack(nlp: NLP, grid: PhaseGrid) -> ca.MX:
+def absolute_power_integral_slack(nlp: NLP, grid: PhaseGrid, power_scale: float = 1.0) -> ca.MX:
     """int_0^T sum_i |P_i| dt with slack variables, for an NLP objective [J].
+
+    ``power_scale`` [W] is a typical actuator power (IPOPT scaling of the slacks).
 
     Declares blocks ``<phase>.power_pos`` and ``<phase>.power_neg`` (nu, N d), >= 0.
     """
     P = power_at_collocation(grid)
     name = grid.phase.name
-    pos = nlp.variable(f"{name}.power_pos", P.shape, lb=0.0)
-    neg = nlp.variable(f"{name}.power_neg", P.shape, lb=0.0)
-    nlp.constraint(f"{name}.power_split", P - (pos - neg), 0, 0)
-    return ca.sum2(grid.quadrature_weights() * ca.sum1(pos + neg))
+    pos = nlp.variable(f"{name}.power_pos", P.shape, lb=0.0, scale=power_scale)
+    neg = nlp.variable(f"{name}.power_neg", P.shape, lb=0.0, scale=power_scale)
+    nlp.constraint(f"{name}.power_split", P - (pos - neg), 0, 0, scale=power_scale)
+    return ca.sum2(grid.weights * ca.sum1(pos + neg))
 
 
 def build_costs(nlp: NLP, grid: PhaseGrid, cost: str, gamma: float, weight: float,
                 distance: ca.MX) -> CostExpressions:
     """Declare the chosen cost as the objective and return all three.
+
+    The grid must have been built with :func:`energy_integrand` as its integrand.
 
     Parameters
     ----------
@@ -98,7 +115,7 @@ def build_costs(nlp: NLP, grid: PhaseGrid, cost: str, gamma: float, weight: floa
     if cost == "J1":
         objective = J1
     else:
-        J2_slack = norm * absolute_power_integral_slack(nlp, grid)
+        J2_slack = norm * absolute_power_integral_slack(nlp, grid, power_scale=weight * POWER_SPEED)
         objective = J2_slack if cost == "J2" else gamma * J1 + J2_slack
     return CostExpressions(objective=objective, J1=J1, J2=J2, J3=J3)
 

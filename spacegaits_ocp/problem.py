@@ -136,7 +136,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "seed": Key(int, 0, doc="seed of the multistart's random initial guesses", lo=0),
         "warm_start": Key(str, "auto", doc="J2: first solve J3 and start J2 from its optimum "
                           "('auto' does so for J2 only)", choices=("auto", "none", "J1", "J3")),
-        "expand": Key(bool, True, doc="expand the NLP to SX (faster evaluation, slower build)"),
+        "expand": Key(bool, False, doc="expand the NLP to SX: faster IPOPT iterations, but a "
+                      "build time that grows with the mesh (5 s at N = 30, Radau 3)"),
     },
 }
 

@@ -242,7 +242,8 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int = 1,
         if report.passed or not res.success:
             break
         new = refine(sol.fractions, report.reint.local_error, report.interval_violation,
-                     ocp.scheme.degree, chk["state_tolerance"], chk["force_tolerance"], chk["max_intervals"])
+                     ocp.scheme.degree, chk["state_tolerance"], chk["force_tolerance"], chk["max_intervals"],
+                     global_error=report.reint.global_error)
         if new is None:
             _log(progress, "  mesh budget (checks.max_intervals) spent")
             break

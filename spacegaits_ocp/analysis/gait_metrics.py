@@ -16,9 +16,11 @@ def biped_metrics(sol: Solution, samples: int = 401) -> dict:
         ``step_length`` [m], ``step_time`` [s], ``speed`` [m/s],
         ``max_stance_spring_energy`` [J] (max of k q3^2 / 2),
         ``com_vertical_excursion`` [m] (max - min of the CoM height),
-        ``com_mid_step_rise`` [m] (CoM height at T/2 minus at t = 0: > 0 an
-        inverted-pendulum arc, < 0 a spring-mass dip),
-        ``com_shape`` ("arc" or "dip"), ``max_grf_y`` [N], ``max_stance_motor_force`` [N],
+        ``com_mid_step_rise`` [m] (CoM height at T/2 minus at t = 0),
+        ``com_rise_above_impact`` / ``com_drop_below_impact`` [m] (max of y - y(0) and of
+        y(0) - y over the step), ``com_shape``: "arc" when the CoM rises above its impact
+        height more than it sinks below it (an inverted pendulum), else "dip" (a spring-mass
+        compression), ``max_grf_y`` [N], ``max_stance_motor_force`` [N],
         ``spring_share_of_stance_leg_force`` [-] (int |k q3| / (int |u3| + int |k q3|)),
         ``J1_total_actuation`` [-] (J1 of u - K q, i.e. with the spring counted as a motor).
     """
@@ -42,7 +44,9 @@ def biped_metrics(sol: Solution, samples: int = 401) -> dict:
         "max_stance_spring_energy": float(np.max(0.5 * k * tab["q3"] ** 2)),
         "com_vertical_excursion": float(com_y.max() - com_y.min()),
         "com_mid_step_rise": rise,
-        "com_shape": "arc" if rise > 0 else "dip",
+        "com_rise_above_impact": float(com_y.max() - com_y[0]),
+        "com_drop_below_impact": float(com_y[0] - com_y.min()),
+        "com_shape": "arc" if com_y.max() - com_y[0] > com_y[0] - com_y.min() else "dip",
         "max_grf_y": float(tab["grf_y"].max()),
         "max_stance_motor_force": float(motor.max()),
         "spring_share_of_stance_leg_force": share,

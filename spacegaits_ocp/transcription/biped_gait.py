@@ -30,13 +30,17 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from spacegaits_ocp.costs import CostExpressions, build_costs
+from spacegaits_ocp.costs import CostExpressions, build_costs, energy_integrand
 from spacegaits_ocp.models.biped import BipedModel, BipedParameters
 from spacegaits_ocp.problem import Problem
-from spacegaits_ocp.transcription.collocation import CollocationScheme, PhaseGrid
+from spacegaits_ocp.transcription.collocation import CollocationScheme, GridScales, PhaseGrid
 from spacegaits_ocp.transcription.nlp import NLP, NLPResult
 
 PHASE = "single_support"
+#: Typical hip torque [N m] (IPOPT scaling of u1, u2; u3, u4 scale with the weight m g).
+TORQUE_SCALE = 50.0
+#: IPOPT minimises OBJECTIVE_SCALE[cost] * cost: J2 and J3 are O(0.1), J1 O(1..100).
+OBJECTIVE_SCALE = {"J1": 1.0, "J2": 10.0, "J3": 10.0}
 
 
 def robot_parameters(problem: Problem) -> BipedParameters:
@@ -102,9 +106,10 @@ class BipedGaitOCP:
         pr, nlp, par = self.problem, self.nlp, self.params
         gait, act, st = pr["gait"], pr["actuators"], pr["stiffness"]
         mu = par.friction
+        weight = par.total_mass * par.gravity
         T = nlp.variable("T", 1, gait["step_time_min"], gait["step_time_max"], 0.6)
         if self.k_free:
-            k = nlp.variable("k", 1, st["min"], st["max"], st["value"])
+            k = nlp.variable("k", 1, st["min"], st["max"], st["value"], scale=max(1e3, 0.1 * st["max"]))
         else:
             k = ca.MX(st["value"])
         p = ca.vertcat(ca.DM(par.vector(0.0)[:-1]), k)
@@ -118,31 +123,35 @@ class BipedGaitOCP:
         tau, force = act["torque_max"], act["force_max"]
         u_b = np.array([tau, tau, force, force])
         grid = PhaseGrid.build(nlp, self.model.stance, self.scheme, self.fractions, T, p,
-                               (x_lb, x_ub), (-u_b, u_b), prefix=PHASE)
+                               (x_lb, x_ub), (-u_b, u_b), path=self._path_function(),
+                               integrand=energy_integrand(self.model.stance), prefix=PHASE,
+                               scales=GridScales(
+                                   x=np.ones(10),
+                                   xdot=np.r_[np.ones(5), np.full(5, 10.0)],
+                                   u=np.array([TORQUE_SCALE, TORQUE_SCALE, weight, weight]),
+                                   residual=np.r_[np.ones(5), np.full(5, weight)]))
         self.grid = grid
 
-        # Path constraints at every collocation point and interval end.
-        ev = grid.eval_points()
-        out = grid.map_outputs(ev.x, ev.xdot, ev.u)
-        Fx, Fy = out["grf"][0, :], out["grf"][1, :]
-        nlp.constraint("grf.unilateral", Fy, 0, np.inf)
-        nlp.constraint("grf.friction_cone", ca.vertcat(Fx - mu * Fy, -Fx - mu * Fy), -np.inf, 0)
+        # Path constraints at every collocation point and interval end (rows of _path_function).
+        g = grid.path_values
+        nlp.constraint("grf.unilateral", g[0, :], 0, np.inf, scale=weight)
+        nlp.constraint("grf.friction_cone", g[1:3, :], -np.inf, 0, scale=weight)
         if gait["clearance"]:
-            nlp.constraint("swing_foot.clearance", out["swing_foot"][1, :], 0, np.inf)
-        phi_t = ev.x[4, :] - ev.x[0, :]
+            nlp.constraint("swing_foot.clearance", g[3, :], 0, np.inf)
         a = gait["torso_angle_max"]
-        nlp.constraint("torso.angle", phi_t, -a, a)
+        nlp.constraint("torso.angle", g[4, :], -a, a)
 
         # Impact and periodicity.
         xT = grid.X[:, -1]
         dqe = nlp.variable("impact.dqe_plus", 7)
-        lam = nlp.variable("impact.impulse", 2)
-        nlp.constraint("impact.equations", self.model.impact_residual(xT, dqe, lam, p), 0, 0)
+        lam = nlp.variable("impact.impulse", 2, scale=par.total_mass)
+        nlp.constraint("impact.equations", self.model.impact_residual(xT, dqe, lam, p), 0, 0,
+                       scale=np.r_[np.full(7, par.total_mass), np.ones(2)])
         x_plus, lifted = self.model.impact_post(xT, dqe)
         nlp.constraint("periodicity", grid.X[:, 0] - x_plus, 0, 0)
-        nlp.constraint("impulse.unilateral", lam[1], 0, np.inf)
+        nlp.constraint("impulse.unilateral", lam[1], 0, np.inf, scale=par.total_mass)
         nlp.constraint("impulse.friction_cone", ca.vertcat(lam[0] - mu * lam[1], -lam[0] - mu * lam[1]),
-                       -np.inf, 0)
+                       -np.inf, 0, scale=par.total_mass)
         nlp.constraint("liftoff", lifted[1], gait["liftoff_velocity_min"], np.inf)
         kin = self.model.kinematics(x=xT, p=p)
         swing_T, swing_vT = kin["swing_foot"], kin["swing_foot_velocity"]
@@ -153,10 +162,22 @@ class BipedGaitOCP:
         nlp.constraint("speed.max", gait["speed_max"] * T - L, 0, np.inf)
         self.step_length = L
 
-        weight = par.total_mass * par.gravity
         self.costs: CostExpressions = build_costs(nlp, grid, self.cost, pr[""]["gamma"], weight, L)
         nlp.minimize(self.costs.objective)
+        nlp.objective_scale = OBJECTIVE_SCALE[self.cost]
         self._cost_fn = nlp.function("costs", ca.vertcat(self.costs.J1, self.costs.J2, self.costs.J3))
+
+    def _path_function(self) -> ca.Function:
+        """``path(x, xdot, u, p) -> [F_y, F_x - mu F_y, -F_x - mu F_y, y_swing, phi_T]``."""
+        st = self.model.stance
+        x, xdot, u, p = (ca.SX.sym(n, st.outputs.size1_in(i)) for i, n in enumerate(("x", "xdot", "u", "p")))
+        out = st.outputs(x=x, xdot=xdot, u=u, p=p)
+        Fx, Fy = out["grf"][0], out["grf"][1]
+        mu = self.params.friction
+        phi_t = x[4] - x[0]
+        return ca.Function("biped_path", [x, xdot, u, p],
+                           [ca.vertcat(Fy, Fx - mu * Fy, -Fx - mu * Fy, out["swing_foot"][1], phi_t)],
+                           ["x", "xdot", "u", "p"], ["g"])
 
     # ----------------------------------------------------------- numbers out
     def evaluate_costs(self, w: np.ndarray) -> dict[str, float]:

@@ -24,8 +24,17 @@ Xc, U, A0, [A1].  The duration T and the parameters belong to the caller.
 
 Constraints contributed: for every collocation point the implicit dynamics
 ``residual(x, xdot, u, p) = 0`` with xdot from the derivative of the interval's
-state polynomial; continuity X[:, k+1] = x_k(1) (Legendre only); and the
-residuals that define A0 (and A1).
+state polynomial; continuity X[:, k+1] = x_k(1) (Legendre only); the residuals
+that define A0 (and A1); and the caller's path constraints ``path(x, xdot, u, p)``
+at every collocation point and interval end (values returned for bounding).
+
+Everything that happens inside one interval is one SX Function
+(:meth:`PhaseGrid.interval_function`), mapped over the N intervals: the MX graph of
+the NLP stays a handful of nodes whatever N.  Measured on this machine (biped,
+Radau 3, N = 30, J1, 75 iterations): expanded to SX (``expand=True``) the NLP
+builds in 5.3 s and solves in 1.9 s; left as MX with the interval Function's
+options of :data:`INTERVAL_FUNCTION_OPTIONS` it builds in 0.6 s and solves in
+4.3 s (Hessian 2.6 s, Jacobian 0.65 s); with default options as MX, 17 s.
 """
 
 from __future__ import annotations
@@ -39,6 +48,14 @@ from spacegaits_ocp.models.phase import Phase
 from spacegaits_ocp.transcription.nlp import NLP
 
 SCHEMES = ("legendre", "radau")
+#: Options of the interval Function.  Forward derivatives are disabled (on the
+#: Function and on its derivatives), so CasADi computes directional derivatives from
+#: the interval's explicit sparse SX Jacobian (``jac_<name>``, built once per
+#: interval Function) instead of sweeping the SX graph once per direction: on the
+#: biped (Radau 3, N = 30) this took IPOPT's Hessian evaluation from 0.22 s to
+#: 0.035 s and the NLP build stays at 0.6 s for any N.
+INTERVAL_FUNCTION_OPTIONS = {"cse": True, "enable_forward": False,
+                             "der_options": {"enable_forward": False}}
 MAX_DEGREE = 5
 
 
@@ -59,7 +76,8 @@ class CollocationScheme:
     D : numpy.ndarray
         (d+1,): basis at tau = 1, x(1) = sum_r D[r] x_r.
     B : numpy.ndarray
-        (d+1,): quadrature weights, int_0^1 f = sum_j B[j] f(tau_j) (B[0] = 0).
+        (d+1,): quadrature weights on the collocation points, int_0^1 f = sum_j B[j] f(tau_j),
+        B[0] = 0.
     """
 
     scheme: str
@@ -87,6 +105,13 @@ class CollocationScheme:
             D[r] = basis(1.0)
             dbasis = np.polyder(basis)
             C[r, :] = dbasis(tau)
+        # Quadrature on the d collocation points alone (Gauss: exact to degree 2d - 1,
+        # Radau: 2d - 2); the start point carries no weight.
+        for r in range(1, degree + 1):
+            basis = np.poly1d([1.0])
+            for s in range(1, degree + 1):
+                if s != r:
+                    basis *= np.poly1d([1.0, -tau[s]]) / (tau[r] - tau[s])
             B[r] = np.polyint(basis)(1.0)
         return cls(scheme=scheme, degree=degree, tau=tau, C=C, D=D, B=B)
 
@@ -105,32 +130,40 @@ class CollocationScheme:
         return self.scheme == "radau"
 
 
-@dataclass
-class EvalPoints:
-    """Where path constraints and integrands are evaluated.
+@dataclass(frozen=True)
+class GridScales:
+    """Typical magnitudes (IPOPT scaling) of one phase's quantities, in their units.
 
     Attributes
     ----------
-    x, xdot : casadi.MX
-        (nx, n) states and state derivatives at the n points.
-    u : casadi.MX
-        (nu, n) the inputs acting there.
-    kind : list of str
-        ``"collocation"``, ``"start"`` or ``"end"`` for each point.
+    x, xdot : numpy.ndarray
+        (nx,) states and state derivatives.
+    u : numpy.ndarray
+        (nu,) inputs.
+    residual : numpy.ndarray
+        (nx,) rows of the implicit dynamics residual (e.g. forces for the rows of M qdd).
     """
 
-    x: ca.MX
-    xdot: ca.MX
-    u: ca.MX
-    kind: list
+    x: np.ndarray
+    xdot: np.ndarray
+    u: np.ndarray
+    residual: np.ndarray
+
+    @classmethod
+    def unit(cls, phase: Phase) -> "GridScales":
+        return cls(np.ones(phase.nx), np.ones(phase.nx), np.ones(phase.nu), np.ones(phase.nx))
 
 
 @dataclass
 class PhaseGrid:
     """The collocated phase inside an :class:`NLP`: its symbolic blocks.
 
-    Build with :meth:`build`.  ``X``, ``Xc``, ``Xdot_c``, ``U`` follow the module's
-    Notation; ``h`` (N,) MX interval lengths [s].
+    Build with :meth:`build`.  ``X``, ``Xc``, ``U`` follow the module's Notation;
+    ``h`` (1, N) MX interval lengths [s]; ``path_values`` (ng, n_eval) the caller's
+    path Function at every evaluation point (collocation points first, interval by
+    interval, then the interval starts, then (Legendre) the interval ends);
+    ``integrand_values`` (nl, N d) the caller's integrand Function at the
+    collocation points; ``weights`` (1, N d) their quadrature weights [s].
     """
 
     phase: Phase
@@ -140,15 +173,63 @@ class PhaseGrid:
     p: ca.MX
     X: ca.MX
     Xc: ca.MX
-    Xdot_c: ca.MX
     U: ca.MX
     A0: ca.MX
     A1: ca.MX | None
     h: ca.MX
+    path_values: ca.MX | None
+    integrand_values: ca.MX | None
+    weights: ca.MX
 
     @property
     def N(self) -> int:
         return len(self.fractions)
+
+    @staticmethod
+    def interval_function(phase: Phase, scheme: CollocationScheme, path: ca.Function | None,
+                          integrand: ca.Function | None) -> ca.Function:
+        """SX Function of one interval.
+
+        Inputs: ``x0`` (nx,) start state, ``xc`` (nx d,) collocation states (column-major
+        (nx, d)), ``u`` (nu,), ``a0`` (nx,) start derivative, ``x1`` (nx,) end state and
+        ``a1`` (nx,) end derivative (Legendre only; ignored for Radau), ``h`` interval
+        length [s], ``p`` (np,).
+        Outputs: ``dynamics`` (nx d,), ``start`` (nx,), ``end`` (nx,) residuals (``end`` and
+        ``continuity`` (nx,) are zero for Radau), ``path`` (ng (d + 1 [+ 1]),),
+        ``integrand`` (nl d,).
+        """
+        nx, nu, np_, d = phase.nx, phase.nu, phase.np, scheme.degree
+        x0 = ca.SX.sym("x0", nx)
+        xc = ca.SX.sym("xc", nx * d)
+        u = ca.SX.sym("u", nu)
+        a0 = ca.SX.sym("a0", nx)
+        x1 = ca.SX.sym("x1", nx)
+        a1 = ca.SX.sym("a1", nx)
+        h = ca.SX.sym("h")
+        p = ca.SX.sym("p", np_)
+        Xc = ca.reshape(xc, nx, d)
+        Xk = ca.horzcat(x0, Xc)
+        Xdot = Xk @ ca.DM(scheme.C[:, 1:]) / h
+        res = phase.residual
+        dyn = ca.vertcat(*[res(Xc[:, j], Xdot[:, j], u, p) for j in range(d)])
+        start = res(x0, a0, u, p)
+        radau = scheme.end_is_collocated
+        end = ca.SX.zeros(nx) if radau else res(x1, a1, u, p)
+        continuity = ca.SX.zeros(nx) if radau else x1 - Xk @ ca.DM(scheme.D)
+        pts = [(Xc[:, j], Xdot[:, j]) for j in range(d)] + [(x0, a0)]
+        if not radau:
+            pts.append((x1, a1))
+        pv = ca.vertcat(*[path(x, xd, u, p) for x, xd in pts]) if path is not None else ca.SX.zeros(0)
+        iv = (ca.vertcat(*[integrand(Xc[:, j], Xdot[:, j], u, p) for j in range(d)])
+              if integrand is not None else ca.SX.zeros(0))
+        return ca.Function(
+            f"{phase.name}_interval",
+            [x0, xc, u, a0, x1, a1, h, p],
+            [dyn, start, end, continuity, pv, iv],
+            ["x0", "xc", "u", "a0", "x1", "a1", "h", "p"],
+            ["dynamics", "start", "end", "continuity", "path", "integrand"],
+            INTERVAL_FUNCTION_OPTIONS,
+        )
 
     @classmethod
     def build(
@@ -161,7 +242,10 @@ class PhaseGrid:
         p: ca.MX,
         x_bounds: tuple[np.ndarray, np.ndarray],
         u_bounds: tuple[np.ndarray, np.ndarray],
+        path: ca.Function | None = None,
+        integrand: ca.Function | None = None,
         prefix: str | None = None,
+        scales: "GridScales | None" = None,
     ) -> "PhaseGrid":
         """Declare the phase's variables and its collocation constraints.
 
@@ -180,10 +264,19 @@ class PhaseGrid:
             (np,) parameter vector (may contain decision variables such as k).
         x_bounds, u_bounds : tuple of numpy.ndarray
             Lower and upper bounds (nx,), (nu,) applied at every point.
+        path : casadi.Function, optional
+            ``path(x, xdot, u, p) -> g`` (ng,), evaluated at every collocation point and
+            interval end; the caller bounds :attr:`path_values`.
+        integrand : casadi.Function, optional
+            ``integrand(x, xdot, u, p) -> l`` (nl,), evaluated at the collocation points.
         prefix : str, optional
             Block-name prefix; default the phase name.
+        scales : GridScales, optional
+            Typical magnitudes of states, derivatives, inputs and residual rows (IPOPT
+            scaling); default 1.
         """
         prefix = prefix or phase.name
+        sc = scales or GridScales.unit(phase)
         fractions = np.asarray(fractions, dtype=float)
         N, d, nx, nu = len(fractions), scheme.degree, phase.nx, phase.nu
         xlb, xub = (np.asarray(b, dtype=float) for b in x_bounds)
@@ -192,64 +285,44 @@ class PhaseGrid:
 
         n_mesh_vars = 1 if radau else N + 1
         Xm = nlp.variable(f"{prefix}.X", (nx, n_mesh_vars), np.tile(xlb[:, None], n_mesh_vars),
-                          np.tile(xub[:, None], n_mesh_vars))
+                          np.tile(xub[:, None], n_mesh_vars), scale=sc.x)
         Xc = nlp.variable(f"{prefix}.Xc", (nx, N * d), np.tile(xlb[:, None], N * d),
-                          np.tile(xub[:, None], N * d))
-        U = nlp.variable(f"{prefix}.U", (nu, N), np.tile(ulb[:, None], N), np.tile(uub[:, None], N))
-        A0 = nlp.variable(f"{prefix}.A0", (nx, N))
-        A1 = None if radau else nlp.variable(f"{prefix}.A1", (nx, N))
+                          np.tile(xub[:, None], N * d), scale=sc.x)
+        U = nlp.variable(f"{prefix}.U", (nu, N), np.tile(ulb[:, None], N), np.tile(uub[:, None], N),
+                         scale=sc.u)
+        A0 = nlp.variable(f"{prefix}.A0", (nx, N), scale=sc.xdot)
+        A1 = None if radau else nlp.variable(f"{prefix}.A1", (nx, N), scale=sc.xdot)
         if radau:
             # Mesh point k+1 is the last collocation point of interval k.
             X = ca.horzcat(Xm[:, 0], Xc[:, d - 1 :: d])
         else:
             X = Xm
-
         h = T * ca.DM(fractions).T  # (1, N)
-        C = ca.DM(scheme.C)
-        xdot_cols = []
-        for k in range(N):
-            Xk = ca.horzcat(X[:, k], Xc[:, k * d : (k + 1) * d])
-            xdot_cols.append(Xk @ C[:, 1:] / h[k])
-            if not radau:
-                nlp.constraint(f"{prefix}.continuity", X[:, k + 1] - Xk @ ca.DM(scheme.D), 0, 0)
-        Xdot_c = ca.horzcat(*xdot_cols)
-        U_c = ca.repmat(U, d, 1).reshape((nu, N * d))
-        res = phase.residual.map(N * d)(Xc, Xdot_c, U_c, ca.repmat(p, 1, N * d))
-        nlp.constraint(f"{prefix}.dynamics", res, 0, 0)
-        res0 = phase.residual.map(N)(X[:, :N], A0, U, ca.repmat(p, 1, N))
-        nlp.constraint(f"{prefix}.start_derivative", res0, 0, 0)
-        if A1 is not None:
-            res1 = phase.residual.map(N)(X[:, 1:], A1, U, ca.repmat(p, 1, N))
-            nlp.constraint(f"{prefix}.end_derivative", res1, 0, 0)
-        return cls(phase=phase, scheme=scheme, fractions=fractions, T=T, p=p, X=X, Xc=Xc,
-                   Xdot_c=Xdot_c, U=U, A0=A0, A1=A1, h=h)
 
-    def eval_points(self) -> EvalPoints:
-        """All points where path constraints are imposed."""
-        N, d = self.N, self.scheme.degree
-        nu = self.phase.nu
-        U_c = ca.repmat(self.U, d, 1).reshape((nu, N * d))
-        xs = [self.Xc, self.X[:, :N]]
-        xds = [self.Xdot_c, self.A0]
-        us = [U_c, self.U]
-        kind = ["collocation"] * (N * d) + ["start"] * N
-        if self.A1 is not None:
-            xs.append(self.X[:, 1:])
-            xds.append(self.A1)
-            us.append(self.U)
-            kind += ["end"] * N
-        return EvalPoints(ca.horzcat(*xs), ca.horzcat(*xds), ca.horzcat(*us), kind)
-
-    def quadrature_weights(self) -> ca.MX:
-        """(1, N d) weights w such that int_0^T f dt ~ sum_j w_j f(collocation point j)."""
-        B = ca.DM(self.scheme.B[1:]).T  # (1, d)
-        return ca.horzcat(*[self.h[k] * B for k in range(self.N)])
-
-    def map_outputs(self, x: ca.MX, xdot: ca.MX, u: ca.MX) -> dict[str, ca.MX]:
-        """Phase outputs at the columns of x, xdot, u: name -> (size, n)."""
-        n = x.shape[1]
-        vals = self.phase.outputs.map(n)(x, xdot, u, ca.repmat(self.p, 1, n))
-        return dict(zip(self.phase.outputs.name_out(), vals))
+        F = cls.interval_function(phase, scheme, path, integrand)
+        Fmap = F.map(f"{phase.name}_intervals", "serial", N, [7], [])
+        dyn, start, end, cont, pv, iv = Fmap(
+            X[:, :N], ca.reshape(Xc, nx * d, N), U, A0, X[:, 1:], A1 if A1 is not None else ca.MX.zeros(nx, N),
+            h, p)
+        nlp.constraint(f"{prefix}.dynamics", dyn, 0, 0, scale=np.tile(sc.residual, d))
+        nlp.constraint(f"{prefix}.start_derivative", start, 0, 0, scale=sc.residual)
+        if not radau:
+            nlp.constraint(f"{prefix}.end_derivative", end, 0, 0, scale=sc.residual)
+            nlp.constraint(f"{prefix}.continuity", cont, 0, 0, scale=sc.x)
+        npts = d + (1 if radau else 2)
+        path_values = None
+        if path is not None:
+            ng = path.size1_out(0)
+            # (ng npts, N) -> (ng, npts N): point-major within each interval.
+            path_values = ca.reshape(pv, ng, npts * N)
+        integrand_values = None
+        if integrand is not None:
+            integrand_values = ca.reshape(iv, integrand.size1_out(0), d * N)
+        B = ca.DM(scheme.B[1:]).T  # (1, d)
+        weights = ca.reshape(B.T @ h, 1, d * N)
+        return cls(phase=phase, scheme=scheme, fractions=fractions, T=T, p=p, X=X, Xc=Xc, U=U, A0=A0,
+                   A1=A1, h=h, path_values=path_values, integrand_values=integrand_values,
+                   weights=weights)
 
     # ----- numeric helpers on a solved grid -----
     def times(self, T: float) -> dict[str, np.ndarray]:

@@ -20,17 +20,19 @@ import numpy as np
 
 def refine(fractions: np.ndarray, local_error: np.ndarray, violation: np.ndarray, degree: int,
            state_tolerance: float, force_tolerance: float, max_intervals: int,
-           safety: float = 0.1) -> np.ndarray | None:
+           global_error: float = 0.0, safety: float = 0.2) -> np.ndarray | None:
     """New interval fractions, or None when the mesh cannot grow any more.
 
-    Intervals with ``local_error > safety * state_tolerance`` are split into
-    m = ceil((error / (safety * tol))^(1/(2 d))) pieces (2..4); intervals with a path
-    violation above ``safety * force_tolerance`` are halved.  When nothing is flagged
-    (the global error grew through the unstable dynamics rather than in one
-    interval), the quarter of intervals with the largest local errors is halved.
+    The whole-step error grows from the local errors through the (unstable)
+    stance dynamics by about A = global_error / max(local_error); intervals with
+    ``local_error > target = safety * state_tolerance / A`` are split into
+    m = ceil((error / target)^(1/(2 d))) pieces (2..4); intervals with a path
+    violation above ``safety * force_tolerance`` are halved.  When nothing is
+    flagged, the quarter of intervals with the largest local errors is halved.
     """
     fractions = np.asarray(fractions, float)
-    target = safety * state_tolerance
+    amplification = max(1.0, global_error / max(float(np.max(local_error)), 1e-300))
+    target = safety * state_tolerance / amplification
     pieces = np.ones(len(fractions), dtype=int)
     for k, err in enumerate(local_error):
         if err > target:

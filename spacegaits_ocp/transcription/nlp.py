@@ -38,6 +38,7 @@ class _Block:
     lb: np.ndarray
     ub: np.ndarray
     init: np.ndarray
+    scale: np.ndarray
 
     @property
     def size(self) -> int:
@@ -100,25 +101,45 @@ class NLP:
         self._g: list[tuple[str, ca.MX, np.ndarray, np.ndarray]] = []
         self._f = ca.MX(0)
         self._solver = None
+        #: IPOPT minimises objective_scale * f (a typical magnitude of f's inverse).
+        self.objective_scale = 1.0
 
     # ----- declaration -----
-    def variable(self, name: str, shape, lb=-np.inf, ub=np.inf, init=0.0) -> ca.MX:
-        """Declare a block of decision variables; returns its MX symbol (shape)."""
+    def variable(self, name: str, shape, lb=-np.inf, ub=np.inf, init=0.0, scale=1.0) -> ca.MX:
+        """Declare a block of decision variables; returns its MX symbol (shape).
+
+        ``scale`` (scalar, (rows,) or shape) is the block's typical magnitude in its
+        physical unit: IPOPT works on w / scale.  Everything outside the solver call
+        (symbols, bounds, guesses, results) stays physical.
+        """
         if name in self._blocks:
             raise ValueError(f"variable block {name!r} declared twice")
         shape = (shape, 1) if isinstance(shape, int) else tuple(shape)
         sym = ca.MX.sym(name, *shape)
+        sc = np.asarray(scale, float)
+        if sc.ndim == 1 and sc.size == shape[0] and shape[1] > 1:
+            sc = np.tile(sc[:, None], (1, shape[1]))
         self._blocks[name] = _Block(name, sym, shape, self._size, _fit(lb, shape), _fit(ub, shape),
-                                    _fit(init, shape))
+                                    _fit(init, shape), _fit(sc, shape))
         self._size += shape[0] * shape[1]
         return sym
 
-    def constraint(self, name: str, expr, lb, ub) -> None:
-        """Add ``lb <= expr <= ub`` (expr flattened column-major)."""
-        expr = ca.vec(ca.MX(expr)) if not isinstance(expr, ca.MX) else ca.vec(expr)
+    def constraint(self, name: str, expr, lb, ub, scale=1.0) -> None:
+        """Add ``lb <= expr <= ub`` (expr flattened column-major).
+
+        ``scale`` (scalar, or one value per row of a matrix expr, or one per entry) is the
+        constraint's typical magnitude: IPOPT sees expr / scale.
+        """
+        expr = ca.MX(expr) if not isinstance(expr, ca.MX) else expr
+        rows, cols = expr.shape
+        sc = np.asarray(scale, float)
+        if sc.ndim == 1 and sc.size == rows and cols > 1:
+            sc = np.tile(sc, cols)
+        expr = ca.vec(expr)
         n = expr.shape[0]
         self._g.append((name, expr, np.broadcast_to(np.asarray(lb, float), (n,)).copy(),
-                        np.broadcast_to(np.asarray(ub, float), (n,)).copy()))
+                        np.broadcast_to(np.asarray(ub, float), (n,)).copy(),
+                        np.broadcast_to(sc, (n,)).copy()))
 
     def minimize(self, f) -> None:
         self._f = ca.MX(f)
@@ -153,12 +174,12 @@ class NLP:
         return ca.vertcat(*[ca.vec(b.sym) for b in self._blocks.values()])
 
     def g_sym(self) -> ca.MX:
-        return ca.vertcat(*[e for _, e, _, _ in self._g])
+        return ca.vertcat(*[e for _, e, _, _, _ in self._g])
 
     def constraint_groups(self) -> list[tuple[str, int, int]]:
         """(name, offset, size) of every constraint group."""
         out, off = [], 0
-        for name, e, _, _ in self._g:
+        for name, e, _, _, _ in self._g:
             out.append((name, off, e.shape[0]))
             off += e.shape[0]
         return out
@@ -171,7 +192,12 @@ class NLP:
     def build_solver(self, ipopt_options: dict | None = None, expand: bool = True) -> float:
         """Create the IPOPT solver; returns the build time [s]."""
         t0 = time.perf_counter()
-        nlp = {"x": self.w_sym(), "f": self._f, "g": self.g_sym()}
+        self._wscale = np.concatenate([b.scale.ravel(order="F") for b in self._blocks.values()])
+        self._gscale = np.concatenate([sc for _, _, _, _, sc in self._g]) if self._g else np.zeros(0)
+        z = ca.MX.sym("z", self._size)
+        fg = ca.Function("fg", [self.w_sym()], [self._f, self.g_sym()])
+        f, g = fg(ca.DM(self._wscale) * z)
+        nlp = {"x": z, "f": f * self.objective_scale, "g": g / ca.DM(self._gscale)}
         opts = {
             "expand": expand,
             "record_time": True,
@@ -188,8 +214,8 @@ class NLP:
         if ipopt_options:
             opts["ipopt"].update(ipopt_options)
         self._solver = ca.nlpsol("gait_nlp", "ipopt", nlp, opts)
-        self._lbg = np.concatenate([lb for _, _, lb, _ in self._g])
-        self._ubg = np.concatenate([ub for _, _, _, ub in self._g])
+        self._lbg = np.concatenate([lb for _, _, lb, _, _ in self._g])
+        self._ubg = np.concatenate([ub for _, _, _, ub, _ in self._g])
         return time.perf_counter() - t0
 
     def solve(self, w0: np.ndarray | None = None, lam_g0=None, lam_w0=None) -> NLPResult:
@@ -199,17 +225,18 @@ class NLP:
         ubw = np.concatenate([b.ub.ravel(order="F") for b in self._blocks.values()])
         w0 = self.initial_vector() if w0 is None else np.asarray(w0, float)
         w0 = np.clip(w0, lbw, ubw)
-        args = dict(x0=w0, lbx=lbw, ubx=ubw, lbg=self._lbg, ubg=self._ubg)
+        ws, gs = self._wscale, self._gscale
+        args = dict(x0=w0 / ws, lbx=lbw / ws, ubx=ubw / ws, lbg=self._lbg / gs, ubg=self._ubg / gs)
         if lam_g0 is not None:
-            args["lam_g0"] = lam_g0
+            args["lam_g0"] = np.asarray(lam_g0) * gs / self.objective_scale
         if lam_w0 is not None:
-            args["lam_x0"] = lam_w0
+            args["lam_x0"] = np.asarray(lam_w0) * ws / self.objective_scale
         t0 = time.perf_counter()
         sol = self._solver(**args)
         wall = time.perf_counter() - t0
         st = self._solver.stats()
-        w = np.array(sol["x"]).ravel()
-        g = np.array(sol["g"]).ravel()
+        w = np.array(sol["x"]).ravel() * ws
+        g = np.array(sol["g"]).ravel() * gs
         viol = max(
             float(np.max(np.r_[0.0, self._lbg - g, g - self._ubg])),
             float(np.max(np.r_[0.0, lbw - w, w - ubw])),
@@ -220,10 +247,10 @@ class NLP:
         status = str(st.get("return_status", "unknown"))
         return NLPResult(
             w=w,
-            lam_w=np.array(sol["lam_x"]).ravel(),
-            lam_g=np.array(sol["lam_g"]).ravel(),
+            lam_w=np.array(sol["lam_x"]).ravel() / ws * self.objective_scale,
+            lam_g=np.array(sol["lam_g"]).ravel() / gs * self.objective_scale,
             g=g,
-            f=float(sol["f"]),
+            f=float(sol["f"]) / self.objective_scale,
             status=status,
             success=status in ("Solve_Succeeded", "Solved_To_Acceptable_Level"),
             iterations=int(st.get("iter_count", -1)),

@@ -1,0 +1,45 @@
+"""Benchmark: build and solve each shipped biped problem (one start), the whole
+``solve`` pipeline with mesh refinement and checks.
+
+Run: ``python benchmarks/biped.py`` (from the repository root).  Prints, per problem,
+the NLP build time, IPOPT iterations, IPOPT wall time and its function-evaluation
+share, the time of the checks, and the whole command's wall time.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from spacegaits_ocp.models.biped import build_biped  # noqa: E402
+from spacegaits_ocp.problem import load  # noqa: E402
+from spacegaits_ocp.solve import solve_problem  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def main(argv: list[str]) -> int:
+    files = [Path(a) for a in argv] or sorted((ROOT / "problems").glob("biped_*.toml"))
+    model = build_biped()
+    print(f"{'problem':22s} {'ok':>3s} {'build s':>8s} {'iters':>6s} {'IPOPT s':>8s} {'f-eval %':>9s} "
+          f"{'meshes':>14s} {'total s':>8s}  cost")
+    for path in files:
+        prob = load(path)
+        t0 = time.perf_counter()
+        rep = solve_problem(prob, starts=1, model=model, progress=None)
+        total = time.perf_counter() - t0
+        s = rep.solution.solver
+        share = 100 * s.time_function_eval / s.wall_time if s.wall_time else 0.0
+        meshes = "/".join(str(m) for m in s.meshes)
+        print(f"{prob.name:22s} {'yes' if rep.success else 'no':>3s} {s.build_time:8.2f} {s.iterations:6d} "
+              f"{s.wall_time:8.2f} {share:9.1f} {meshes:>14s} {total:8.2f}  "
+              f"{prob.cost} = {rep.solution.costs[prob.cost]:.5g}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,78 @@
+"""``spacegaits solve PROBLEM.toml``: build and solve the NLP, check the gait, write results.
+
+Writes DIR (default ``results/<name>/``): ``summary.json``, ``trajectory.csv`` and PNG plots.
+Exit code 0 when IPOPT succeeded and every physical check passed, 1 otherwise (the
+results are still written, with ``"success": false`` and the reason).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from spacegaits_ocp import problem as problem_file
+
+
+def positive_int(name: str):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = 0
+        if value < 1:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r} is not allowed: an integer >= 1")
+        return value
+
+    return parse
+
+
+def nonnegative_int(name: str):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = -1
+        if value < 0:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r} is not allowed: an integer >= 0")
+        return value
+
+    return parse
+
+
+def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
+    """--starts, --workers, --seed, --no-plots (shared by solve, compare, sweep)."""
+    parser.add_argument("--starts", type=positive_int("--starts"), default=None,
+                        help="multistart: number of initial guesses (default: the file's solver.starts)")
+    parser.add_argument("--workers", type=positive_int("--workers"), default=1,
+                        help="processes for the multistart (default 1)")
+    parser.add_argument("--seed", type=nonnegative_int("--seed"), default=None,
+                        help="seed of the random initial guesses (default: the file's solver.seed)")
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("solve", help="solve a problem file (best of N starts)",
+                                   description=__doc__.splitlines()[0])
+    parser.add_argument("problem", metavar="PROBLEM.toml")
+    parser.add_argument("--out", metavar="DIR", default=None,
+                        help="output directory (default results/<name>/)")
+    add_solver_arguments(parser)
+    parser.set_defaults(run=run)
+
+
+def run(args) -> int:
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    prob = problem_file.load(args.problem)
+    from spacegaits_ocp.outputs import write_results
+    from spacegaits_ocp.solve import default_progress, solve_problem
+
+    out = Path(args.out) if args.out else Path("results") / prob.name
+    report = solve_problem(prob, starts=args.starts, workers=args.workers, seed=args.seed,
+                           progress=default_progress)
+    summary = write_results(report, out, plots=not args.no_plots)
+    costs = ", ".join(f"{k} = {v:.6g}" for k, v in summary["costs"].items())
+    verdict = "success" if report.success else f"FAILED ({report.reason})"
+    print(f"{prob.name}: {verdict}; {costs}; k = {summary['design']['k']:.1f} N/m; "
+          f"{summary['transcription']['intervals']} intervals; results in {out}/")
+    return 0 if report.success else 1

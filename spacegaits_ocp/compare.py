@@ -1,0 +1,241 @@
+"""The seed's Table II for a problem: each cost at k = 0 and with k free.
+
+Every optimum is also evaluated on the other costs.  Cases are solved in an
+order that lets J2 start from the J3 optimum of the same stiffness, and each
+case's results are written as soon as it is solved (a long comparison never
+loses finished work).
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+from spacegaits_ocp.models.biped import build_biped
+from spacegaits_ocp.problem import Problem
+from spacegaits_ocp.solve import SolveReport, solve_problem
+
+#: Seed 000, Table II and its text (HZD, Bezier degree 4, fmincon): the anchors.
+SEED_TABLE_II = {
+    ("J1", "zero"): 209.27, ("J1", "free"): 7.587,
+    ("J2", "zero"): 0.0726, ("J2", "free"): 0.0578,
+    ("J3", "zero"): 1.2976, ("J3", "free"): 0.1437,
+}
+#: Cross-evaluations the seed reports (optimised cost, stiffness) -> {cost: value}.
+SEED_CROSS = {
+    ("J1", "free"): {"J2": 0.1364},
+    ("J2", "free"): {"J1": 17.17},
+    ("J3", "free"): {"J1": 16.81, "J2": 0.0899},
+}
+SEED_FINDINGS = {
+    "J1_free_max_spring_energy": 60.7,
+    "J2_free_max_spring_energy": 3.4,
+    "J1_free_total_actuation_J1": 148.2,
+}
+ORDER = [("J1", "zero"), ("J1", "free"), ("J3", "zero"), ("J3", "free"), ("J2", "zero"), ("J2", "free")]
+
+
+@dataclass
+class Case:
+    """One solved case of the comparison."""
+
+    cost: str
+    stiffness: str
+    report: SolveReport
+    summary: dict
+
+    @property
+    def row(self) -> dict:
+        s = self.summary
+        return {
+            "cost": self.cost,
+            "stiffness": self.stiffness,
+            "success": s["success"],
+            "J1": s["costs"]["J1"],
+            "J2": s["costs"]["J2"],
+            "J3": s["costs"]["J3"],
+            "k": s["design"]["k"],
+            "step_length": s["gait"]["step_length"],
+            "step_time": s["gait"]["step_time"],
+            "speed": s["gait"]["speed"],
+            "max_stance_spring_energy": s["metrics"]["max_stance_spring_energy"],
+            "com_vertical_excursion": s["metrics"]["com_vertical_excursion"],
+            "com_shape": s["metrics"]["com_shape"],
+            "com_mid_step_rise": s["metrics"]["com_mid_step_rise"],
+            "com_rise": s["metrics"]["com_rise_above_impact"],
+            "com_drop": s["metrics"]["com_drop_below_impact"],
+            "max_grf_y": s["metrics"]["max_grf_y"],
+            "spring_share": s["metrics"]["spring_share_of_stance_leg_force"],
+            "J1_total_actuation": s["metrics"]["J1_total_actuation"],
+            "intervals": s["transcription"]["intervals"],
+            "reintegration_error": s["checks"]["reintegration"]["value"],
+            "impact_momentum_error": s["checks"]["impact_momentum"]["value"],
+            "ipopt_status": s["status"],
+            "iterations": s["solver"]["iterations"],
+            "solve_time_s": s["solver"]["wall_time_s"],
+            "build_time_s": s["solver"]["build_time_s"],
+        }
+
+
+def case_problem(base: Problem, cost: str, stiffness: str) -> Problem:
+    changes = {"cost": cost, "stiffness.mode": "fixed" if stiffness == "zero" else "free"}
+    if stiffness == "zero":
+        changes["stiffness.value"] = 0.0
+    elif base["stiffness"]["mode"] == "fixed":
+        # A fixed-k base file: use its value as the initial guess inside the default bounds.
+        st = base["stiffness"]
+        changes["stiffness.value"] = min(max(st["value"], st["min"]), st["max"])
+    return base.with_changes(changes, name=f"{base.name}__{cost}_{'k0' if stiffness == 'zero' else 'kfree'}")
+
+
+def run_comparison(base: Problem, out_dir: Path, costs=("J1", "J2", "J3"), stiffness=("zero", "free"),
+                   starts=None, workers=1, seed=None, plots=True, progress=None) -> list[Case]:
+    """Solve every (cost, stiffness) case and write the comparison files."""
+    from spacegaits_ocp.outputs import write_results
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    model = build_biped()
+    done: dict[tuple[str, str], Case] = {}
+    for cost, stiff in ORDER:
+        if cost not in costs or stiff not in stiffness:
+            continue
+        prob = case_problem(base, cost, stiff)
+        warm = None
+        if cost == "J2" and ("J3", stiff) in done:
+            warm = done[("J3", stiff)].report.solution
+        report = solve_problem(prob, starts=starts, workers=workers, seed=seed, model=model, warm=warm,
+                               progress=progress)
+        case_dir = out_dir / f"{cost}_{'k0' if stiff == 'zero' else 'kfree'}"
+        summary = write_results(report, case_dir, plots=plots)
+        done[(cost, stiff)] = Case(cost, stiff, report, summary)
+        write_tables(base, list(done.values()), out_dir, plots=False)
+    cases = list(done.values())
+    write_tables(base, cases, out_dir, plots=plots)
+    return cases
+
+
+def write_tables(base: Problem, cases: list[Case], out_dir: Path, plots: bool = True) -> None:
+    rows = [c.row for c in cases]
+    if not rows:
+        return
+    with open(out_dir / "comparison.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    (out_dir / "comparison.md").write_text(comparison_markdown(base, cases))
+    if plots:
+        from spacegaits_ocp.plots.biped import plot_comparison
+
+        plot_comparison(rows, out_dir / "comparison.png")
+
+
+def _fmt(v, digits=4) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, str):
+        return v
+    return f"{v:.{digits}g}"
+
+
+def comparison_markdown(base: Problem, cases: list[Case]) -> str:
+    by = {(c.cost, c.stiffness): c.row for c in cases}
+    lines = [
+        f"# Table II for `{base.name}`",
+        "",
+        f"Generated by `spacegaits compare {base.path or base.name}`; do not edit by hand.",
+        "Free direct collocation (Radau/Legendre, piecewise-constant inputs, mesh refined until the",
+        "re-integration and dense-grid checks pass) beside the seed's HZD optimum (Bezier degree 4, fmincon).",
+        "",
+        "## Each cost at k = 0 and with k free",
+        "",
+        "| cost | J at k = 0 | J at k = k_opt | ratio | k_opt [N/m] | seed k = 0 | seed k_opt | seed ratio |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for cost in ("J1", "J2", "J3"):
+        z, f = by.get((cost, "zero")), by.get((cost, "free"))
+        jz = z[cost] if z else None
+        jf = f[cost] if f else None
+        ratio = jf / jz if (jz and jf is not None) else None
+        sz, sf = SEED_TABLE_II[(cost, "zero")], SEED_TABLE_II[(cost, "free")]
+        lines.append(f"| {cost} | {_fmt(jz)} | {_fmt(jf)} | {_fmt(ratio, 3)} | {_fmt(f['k'] if f else None, 5)} "
+                     f"| {sz:g} | {sf:g} | {sf / sz:.4f} |")
+    lines += [
+        "",
+        "## Every optimum evaluated on every cost",
+        "",
+        "| optimised | k | success | J1 | J2 | J3 | seed J1 | seed J2 | k [N/m] | step length [m] | step time [s] "
+        "| max spring energy [J] | CoM excursion [m] | CoM | intervals | re-integration error | impact momentum error "
+        "| IPOPT | iterations |",
+        "|" + "---|" * 19,
+    ]
+    for c in cases:
+        r = c.row
+        seed = SEED_CROSS.get((c.cost, c.stiffness), {})
+        s1 = seed.get("J1", SEED_TABLE_II[(c.cost, c.stiffness)] if c.cost == "J1" else None)
+        s2 = seed.get("J2", SEED_TABLE_II[(c.cost, c.stiffness)] if c.cost == "J2" else None)
+        lines.append(
+            f"| {c.cost} | {'0' if c.stiffness == 'zero' else 'free'} | {r['success']} | {_fmt(r['J1'])} "
+            f"| {_fmt(r['J2'])} | {_fmt(r['J3'])} | {_fmt(s1)} | {_fmt(s2)} | {_fmt(r['k'], 5)} "
+            f"| {_fmt(r['step_length'])} | {_fmt(r['step_time'])} | {_fmt(r['max_stance_spring_energy'])} "
+            f"| {_fmt(r['com_vertical_excursion'])} | {r['com_shape']} | {r['intervals']} "
+            f"| {r['reintegration_error']:.2e} | {r['impact_momentum_error']:.2e} | {r['ipopt_status']} "
+            f"| {r['iterations']} |")
+    lines += ["", "## The seed's findings, in numbers", ""]
+    lines += findings(by)
+    return "\n".join(lines) + "\n"
+
+
+def findings(by: dict) -> list[str]:
+    out = []
+    z1, f1 = by.get(("J1", "zero")), by.get(("J1", "free"))
+    if z1 and f1:
+        ratio = f1["J1"] / z1["J1"]
+        holds = ratio < 0.1 and z1["com_shape"] == "arc" and f1["com_shape"] == "dip"
+        out += [
+            f"**(a) J1: freeing k lowers the cost by more than an order of magnitude and the CoM turns "
+            f"from an arc into a dip.** {'Holds' if holds else 'Does not hold fully'}: "
+            f"J1 {z1['J1']:.4g} -> {f1['J1']:.4g} (ratio {ratio:.3g}; seed 7.587 / 209.27 = 0.036) with "
+            f"k_opt = {f1['k']:.0f} N/m. CoM rise above / drop below its impact height: "
+            f"{z1['com_rise'] * 100:.2f} / {z1['com_drop'] * 100:.2f} cm at k = 0 ({z1['com_shape']}), "
+            f"{f1['com_rise'] * 100:.2f} / {f1['com_drop'] * 100:.2f} cm with k free ({f1['com_shape']}). Max stance-spring energy {f1['max_stance_spring_energy']:.1f} J (seed 60.7 J); "
+            f"the spring carries {100 * f1['spring_share']:.0f} % of the stance-leg force; J1 of the total "
+            f"actuation u - K q on this gait is {f1['J1_total_actuation']:.4g} (seed 148.2).",
+            "",
+        ]
+    z2, f2 = by.get(("J2", "zero")), by.get(("J2", "free"))
+    if z2 and f2:
+        ratio = f2["J2"] / z2["J2"]
+        out += [
+            f"**(b) J2: freeing k lowers the cost by only about 20 %, the gait barely changes, the optimal "
+            f"spring is very stiff and stores only a few J.** Here J2 {z2['J2']:.4g} -> {f2['J2']:.4g} "
+            f"(ratio {ratio:.3g}, seed 0.7965) with k_opt = {f2['k']:.0f} N/m, max stance-spring energy "
+            f"{f2['max_stance_spring_energy']:.2f} J (seed 3.4 J); CoM {z2['com_shape']} at k = 0 and "
+            f"{f2['com_shape']} with k free (rise / drop {z2['com_rise'] * 100:.2f} / {z2['com_drop'] * 100:.2f} cm "
+            f"and {f2['com_rise'] * 100:.2f} / {f2['com_drop'] * 100:.2f} cm); step {z2['step_length']:.3f} / {f2['step_length']:.3f} m "
+            f"in {z2['step_time']:.3f} / {f2['step_time']:.3f} s.",
+            "",
+            "Why the ratio can differ from the seed's 0.80: the seed optimises inside the HZD family "
+            "(degree-4 Bezier virtual constraints in theta, fixed by impact invariance); this free "
+            "collocation is a relaxation of that family (any piecewise-constant input history on the "
+            "refined mesh), bounded only by the actuator limits of the problem file. J2 counts "
+            "|u dq| and nothing of |u| itself, so a gait may hold large motor forces at almost zero "
+            "joint speed against a deflection or stroke bound; the spring then does the positive "
+            "work. The numbers above are physically checked (re-integration, dense-grid GRF and "
+            "friction, impact momentum), so a ratio far below 0.8 is a property of the relaxed "
+            "problem and its limits, not an artefact of the mesh.",
+            "",
+        ]
+    z3, f3 = by.get(("J3", "zero")), by.get(("J3", "free"))
+    if z3 and f3:
+        out += [
+            f"**J3 (gamma = 0.0032):** {z3['J3']:.4g} -> {f3['J3']:.4g} (ratio {f3['J3'] / z3['J3']:.3g}, "
+            f"seed 0.1107); on the k-free J3 optimum J1 = {f3['J1']:.4g} (seed 16.81), J2 = {f3['J2']:.4g} "
+            f"(seed 0.0899); k_opt = {f3['k']:.0f} N/m.",
+            "",
+        ]
+    failed = [f"{c} ({s})" for (c, s), r in by.items() if not r["success"]]
+    if failed:
+        out += [f"Cases that did not pass every check (see their summary.json): {', '.join(failed)}.", ""]
+    return out

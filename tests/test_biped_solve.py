@@ -1,0 +1,91 @@
+"""Every shipped biped problem is solved and physically checked; the seed's findings."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from conftest import PROBLEM_DIR
+from spacegaits_ocp import cli
+from spacegaits_ocp.outputs import TRAJECTORY_COLUMNS, write_results
+
+SHIPPED = sorted(p.stem for p in PROBLEM_DIR.glob("biped_*.toml"))
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_problem_converges_and_passes_every_check(solved, name):
+    rep = solved(name)
+    assert rep.solution.solver.success, rep.solution.solver.status
+    assert rep.success, rep.reason
+    checks = rep.checks.checks
+    assert checks["reintegration"].value < 1e-4
+    assert checks["impact_momentum"].value < 1e-9
+    assert checks["dense_grf_unilateral"].value < 1e-3
+    assert checks["dense_friction_cone"].value < 1e-3
+    assert checks["passive_energy"].value < 1e-7
+    sol = rep.solution
+    # The gait is inside its speed window and periodic through the impact map.
+    assert 0.8 - 1e-6 <= sol.speed <= 0.85 + 1e-6
+    np.testing.assert_allclose(sol.X[:, 0], sol.x_plus, atol=1e-7)
+
+
+def test_freeing_k_lowers_J1_by_more_than_ten(solved):
+    zero, free = solved("biped_J1_k0"), solved("biped_J1_kfree")
+    assert free.solution.costs["J1"] < 0.1 * zero.solution.costs["J1"]
+    assert free.solution.stiffness > 100.0
+
+
+def test_free_stiffness_never_costs_more_than_zero_stiffness(solved):
+    for cost in ("J1", "J2", "J3"):
+        zero, free = solved(f"biped_{cost}_k0"), solved(f"biped_{cost}_kfree")
+        # k = 0 is feasible for the k-free problem: a local optimum above it would be a defect.
+        assert free.solution.costs[cost] <= zero.solution.costs[cost] * 1.0001, cost
+
+
+def test_each_optimum_is_best_on_its_own_cost_among_the_k0_solutions(solved):
+    sols = {c: solved(f"biped_{c}_k0").solution for c in ("J1", "J2", "J3")}
+    # J1 optimum has the lowest J1, J2 optimum the lowest J2 (up to local optima of the others).
+    assert sols["J1"].costs["J1"] <= min(s.costs["J1"] for s in sols.values()) * 1.0001
+    assert sols["J2"].costs["J2"] <= min(s.costs["J2"] for s in sols.values()) * 1.0001
+
+
+def test_outputs_summary_and_trajectory(solved, tmp_path):
+    rep = solved("biped_J1_kfree")
+    summary = write_results(rep, tmp_path, plots=True)
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    assert on_disk["success"] is True and on_disk["problem"] == "biped_J1_kfree"
+    for key in ("problem", "model", "cost", "success", "status", "costs", "design", "gait", "solver", "checks",
+                "hildebrand"):
+        assert key in on_disk
+    assert set(on_disk["costs"]) == {"J1", "J2", "J3"}
+    assert on_disk["solver"]["iterations"] > 0 and 0 < on_disk["solver"]["function_eval_share"] <= 1
+    assert on_disk["hildebrand"]["duty_factor"]["left"] == pytest.approx(0.5, abs=0.01)
+    with open(tmp_path / "trajectory.csv") as fh:
+        rows = list(csv.reader(fh))
+    header = rows[0]
+    assert header == [c for c, _, _ in TRAJECTORY_COLUMNS]
+    assert header[:2] == ["t", "phase"] and header[2:7] == [f"q{i}" for i in range(1, 6)]
+    t = np.array([float(r[0]) for r in rows[1:]])
+    assert t[0] == 0.0 and t[-1] == pytest.approx(rep.solution.step_time)
+    assert np.all(np.diff(t) > 0)
+    for png in ("stick_figure.png", "joints.png", "leg_forces.png", "com.png", "grf.png"):
+        assert (tmp_path / png).stat().st_size > 10_000
+    assert summary["metrics"]["max_stance_spring_energy"] > 1.0
+
+
+def test_a_coarse_mesh_fails_its_checks_honestly(tmp_path, capsys):
+    """Implicit Euler on 8 intervals without refinement cannot meet 1e-4: exit 1, results written."""
+    text = (PROBLEM_DIR / "biped_J1_k0.toml").read_text()
+    text = text.replace("degree = 5", "degree = 1").replace("intervals = 30", "intervals = 8")
+    text = text.replace("max_refinements = 4", "max_refinements = 0")
+    path = tmp_path / "coarse.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    code = cli.main(["solve", str(path), "--out", str(out), "--no-plots"])
+    assert code == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["success"] is False
+    assert "reintegration" in summary["reason"]
+    assert summary["checks"]["reintegration"]["passed"] is False
+    assert (out / "trajectory.csv").exists()
