@@ -34,6 +34,8 @@ SEED_FINDINGS = {
     "J1_free_total_actuation_J1": 148.2,
 }
 ORDER = [("J1", "zero"), ("J1", "free"), ("J3", "zero"), ("J3", "free"), ("J2", "zero"), ("J2", "free")]
+#: Multistart of the cases: k-free problems are far more multimodal.
+CASE_STARTS = {"zero": 2, "free": 6}
 
 
 @dataclass
@@ -90,7 +92,7 @@ def case_problem(base: Problem, cost: str, stiffness: str) -> Problem:
 
 
 def run_comparison(base: Problem, out_dir: Path, costs=("J1", "J2", "J3"), stiffness=("zero", "free"),
-                   starts=None, workers=1, seed=None, plots=True, progress=None) -> list[Case]:
+                   starts=None, workers=None, seed=None, plots=True, progress=None) -> list[Case]:
     """Solve every (cost, stiffness) case and write the comparison files."""
     from spacegaits_ocp.outputs import write_results
 
@@ -105,8 +107,10 @@ def run_comparison(base: Problem, out_dir: Path, costs=("J1", "J2", "J3"), stiff
         warm = None
         if cost == "J2" and ("J3", stiff) in done:
             warm = done[("J3", stiff)].report.solution
-        report = solve_problem(prob, starts=starts, workers=workers, seed=seed, model=model, warm=warm,
-                               progress=progress)
+        # k = 0 is feasible for the k-free problem: start from its optimum too.
+        also = [done[(cost, "zero")].report.solution] if stiff == "free" and (cost, "zero") in done else []
+        report = solve_problem(prob, starts=starts or CASE_STARTS[stiff], workers=workers, seed=seed, model=model, warm=warm,
+                               also_from=also, progress=progress)
         case_dir = out_dir / f"{cost}_{'k0' if stiff == 'zero' else 'kfree'}"
         summary = write_results(report, case_dir, plots=plots)
         done[(cost, stiff)] = Case(cost, stiff, report, summary)

@@ -11,6 +11,7 @@ optimum of the same problem, which removes most of J2's iterations.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -122,7 +123,10 @@ def _worker_solve(w0: np.ndarray):
         res.f, res.max_violation
 
 
-def _guesses(ocp: BipedGaitOCP, starts: int, seed: int, warm: Solution | None) -> list[np.ndarray]:
+def _guesses(ocp: BipedGaitOCP, starts: int, seed: int, warm: Solution | None,
+             also_from: list[Solution]) -> list[np.ndarray]:
+    """Guess 0: the warm-start solution or the analytic default; then ``starts - 1``
+    seeded random variations; then one guess per solution of ``also_from``."""
     out = []
     if warm is not None:
         out.append(ocp.guess_from_solution(warm))
@@ -131,16 +135,17 @@ def _guesses(ocp: BipedGaitOCP, starts: int, seed: int, warm: Solution | None) -
     for i in range(1, starts):
         rng = np.random.default_rng([seed, i])
         out.append(ocp.guess_from_shape(ocp.random_shape(rng)))
+    out += [ocp.guess_from_solution(s) for s in also_from]
     return out
 
 
 def multistart(problem: Problem, model: BipedModel, fractions: np.ndarray, starts: int, workers: int,
-               seed: int, warm: Solution | None = None, cost: str | None = None, progress=None
-               ) -> tuple[BipedGaitOCP, NLPResult, list[dict], float]:
+               seed: int, warm: Solution | None = None, cost: str | None = None, progress=None,
+               also_from: list[Solution] = ()) -> tuple[BipedGaitOCP, NLPResult, list[dict], float]:
     """Solve the first mesh from several guesses; returns (ocp, best result, per-start log, build s)."""
     ocp = BipedGaitOCP(problem, model, fractions, cost=cost)
     build = ocp.nlp.build_solver(ipopt_options(problem), expand=problem["solver"]["expand"])
-    guesses = _guesses(ocp, starts, seed, warm)
+    guesses = _guesses(ocp, starts, seed, warm, list(also_from))
     results: list[NLPResult] = []
     log = []
     if workers > 1 and len(guesses) > 1:
@@ -176,9 +181,26 @@ def multistart(problem: Problem, model: BipedModel, fractions: np.ndarray, start
 
 
 # ------------------------------------------------------------------ the solve
-def solve_problem(problem: Problem, starts: int | None = None, workers: int = 1, seed: int | None = None,
-                  model: BipedModel | None = None, warm: Solution | None = None,
-                  progress=default_progress) -> SolveReport:
+@dataclass
+class _Tally:
+    """Build time, IPOPT wall and function-evaluation time and iterations of all solves."""
+
+    build: float = 0.0
+    wall: float = 0.0
+    fun: float = 0.0
+    iterations: int = 0
+
+    def add(self, res: NLPResult, build: float = 0.0) -> None:
+        """Count one solve (a multistart result counts all its starts)."""
+        self.build += build
+        self.wall += getattr(res, "total_wall", res.wall_time)
+        self.fun += getattr(res, "total_fun", res.time_function_eval)
+        self.iterations += getattr(res, "total_iterations", res.iterations)
+
+
+def solve_problem(problem: Problem, starts: int | None = None, workers: int | None = None,
+                  seed: int | None = None, model: BipedModel | None = None, warm: Solution | None = None,
+                  also_from: list[Solution] = (), progress=default_progress) -> SolveReport:
     """Solve a biped problem: multistart, refinement and checks.
 
     Parameters
@@ -186,12 +208,15 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int = 1,
     problem : Problem
     starts, seed : int, optional
         Override the file's ``solver.starts`` / ``solver.seed``.
-    workers : int
-        Processes for the multistart.
+    workers : int, optional
+        Processes for the multistart (default: as many as starts, at most the CPU count).
     model : BipedModel, optional
         Reuse built model Functions.
     warm : Solution, optional
         Start the first mesh from this solution (instead of the analytic guess).
+    also_from : list of Solution
+        Further guesses (e.g. the k = 0 optimum for a k-free problem, so that the free
+        optimum is never costlier than the fixed one).
     progress : callable or None
         Receives one line per step.
     """
@@ -199,40 +224,38 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int = 1,
     s = problem["solver"]
     starts = s["starts"] if starts is None else starts
     seed = s["seed"] if seed is None else seed
+    workers = min(starts + len(also_from), os.cpu_count() or 1) if workers is None else workers
     chk = problem["checks"]
     N0 = problem["transcription"]["intervals"]
     fractions = np.full(N0, 1.0 / N0)
     history: list[dict] = []
-    t_build = t_wall = t_fun = 0.0
-    iters = 0
+    tally = _Tally()
 
     if warm is None and problem.cost == "J2" and s["warm_start"] in ("auto", "J3", "J1"):
+        # J2 from cold starts takes hundreds of iterations and finds poor local optima:
+        # run the multistart on J3 (or J1) and start J2 from its best optimum.
         pre = "J3" if s["warm_start"] in ("auto", "J3") else "J1"
-        _log(progress, f"{problem.name}: warm start, solving {pre} first")
-        ocp0, res0, _, b0 = multistart(problem, model, fractions, 1, 1, seed, cost=pre, progress=progress)
-        t_build += b0
-        t_wall += res0.wall_time
-        t_fun += res0.time_function_eval
-        iters += res0.iterations
+        _log(progress, f"{problem.name}: warm start, solving {pre} first ({starts} start(s))")
+        ocp0, res0, _, b0 = multistart(problem, model, fractions, starts, workers, seed, cost=pre,
+                                       progress=progress, also_from=also_from)
+        tally.add(res0, b0)
         history.append({"mesh": N0, "cost": pre, "status": res0.status, "iterations": res0.iterations,
                         "objective": res0.f, "role": "warm start"})
         warm = extract(ocp0, res0, SolverInfo(res0.status, res0.success, res0.iterations,
                                               res0.wall_time, res0.time_function_eval))
+        starts = 1
 
     _log(progress, f"{problem.name}: {problem.cost}, k {problem['stiffness']['mode']}, "
          f"{starts} start(s) on {N0} intervals")
     ocp, res, start_log, b = multistart(problem, model, fractions, starts, workers, seed, warm=warm,
-                                        progress=progress)
-    t_build += b
-    t_wall += res.total_wall
-    t_fun += res.total_fun
-    iters += res.total_iterations
+                                        progress=progress, also_from=also_from)
+    tally.add(res, b)
     meshes = [N0]
     start_index = res.start_index
 
     def info():
-        return SolverInfo(res.status, res.success, iters, t_wall, t_fun, t_build, list(meshes), starts,
-                          start_index)
+        return SolverInfo(res.status, res.success, tally.iterations, tally.wall, tally.fun, tally.build,
+                          list(meshes), starts, start_index)
 
     sol = extract(ocp, res, info())
     report = check_solution(sol, chk, problem["gait"]["clearance"])
@@ -248,14 +271,9 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int = 1,
             _log(progress, "  mesh budget (checks.max_intervals) spent")
             break
         ocp = BipedGaitOCP(problem, model, new)
-        t_build += ocp.nlp.build_solver(ipopt_options(problem, warm=True), expand=s["expand"])
+        build = ocp.nlp.build_solver(ipopt_options(problem, warm=True), expand=s["expand"])
         res = ocp.nlp.solve(ocp.guess_from_solution(sol))
-        if not res.success:
-            # A cold start on the refined mesh before giving up.
-            res = ocp.nlp.solve(ocp.guess_from_solution(sol))
-        t_wall += res.wall_time
-        t_fun += res.time_function_eval
-        iters += res.iterations
+        tally.add(res, build)
         meshes.append(len(new))
         sol = extract(ocp, res, info())
         report = check_solution(sol, chk, problem["gait"]["clearance"])

@@ -44,8 +44,8 @@ def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
     """--starts, --workers, --seed, --no-plots (shared by solve, compare, sweep)."""
     parser.add_argument("--starts", type=positive_int("--starts"), default=None,
                         help="multistart: number of initial guesses (default: the file's solver.starts)")
-    parser.add_argument("--workers", type=positive_int("--workers"), default=1,
-                        help="processes for the multistart (default 1)")
+    parser.add_argument("--workers", type=positive_int("--workers"), default=None,
+                        help="processes for the multistart (default: one per start, at most the CPU count)")
     parser.add_argument("--seed", type=nonnegative_int("--seed"), default=None,
                         help="seed of the random initial guesses (default: the file's solver.seed)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")

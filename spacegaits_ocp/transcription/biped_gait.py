@@ -199,7 +199,7 @@ class BipedGaitOCP:
     def random_shape(self, rng: np.random.Generator) -> GuessShape:
         g = self.problem["gait"]
         st = self.problem["stiffness"]
-        T = float(np.clip(rng.uniform(0.4, 0.9), g["step_time_min"], g["step_time_max"]))
+        T = float(np.clip(rng.uniform(0.4, 1.2), g["step_time_min"], g["step_time_max"]))
         if self.k_free:
             lo, hi = max(st["min"], 100.0), max(st["max"], 100.0)
             k = float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if hi > lo else lo

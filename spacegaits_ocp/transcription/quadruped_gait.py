@@ -1,0 +1,875 @@
+"""Periodic quadruped gaits of the sagittal virtual-leg model as a multiphase NLP.
+
+Seed 001, section 5.4 (eq. 22-25), reading in ``shared/spec/quadruped.md``: the
+seed's optimisation of desired speed, apex height, initial state, stiffness,
+leg length and hip distance becomes a direct-collocation problem.  The
+"initial conditions" are the free periodic states of the stride, the desired
+speed and apex height are gait constraints, and k, l0, d are design variables
+(or fixed).
+
+Notation
+--------
+Model: :func:`~spacegaits_ocp.models.quadruped_sagittal.sagittal_model`, states
+per phase as listed there (body x, y, theta and the airborne legs' angles, then
+rates), inputs tau = (tau_rear, tau_front) [N m], parameters p (19,) of
+:class:`~spacegaits_ocp.models.quadruped_sagittal.SagittalParameters`.
+The stride is a cyclic phase sequence (:data:`SEQUENCES` or any list with
+transitions in the model) transcribed by
+:class:`~spacegaits_ocp.transcription.multiphase.MultiphaseOCP` (see its
+Notation for T_j, X_j, p_j, L).  One rest length l0 serves both VLegs.
+
+m_t = m + 2 m_l total mass [kg]; W = m_t g [N]; g_n = g cos(phi) [m/s^2];
+T = sum_j T_j stride time [s]; L stride length [m]; v = L / T mean speed [m/s].
+
+Decision vector, in order (block names): ``k``, ``l0``, ``d`` (design free
+only), then the stride's blocks (``durations`` (n,), ``stride_length``,
+``cyclic_params``, per-phase ``<j>_<name>.X/.Xc/.U/.A0``), then for the seed cost ``<j>_<name>.tau_pos`` /
+``.tau_neg`` (2, N_j) and ``.abs_torque_integral`` (1, N_j) [N m s] (the running
+integral of sum |tau| over the stride) per phase, and ``mean_abs_torque`` (1,) [N m].
+
+Constraints
+-----------
+* stance legs, at every collocation point and interval start: axial force
+  ``F = k (l0 - l) - c ldot >= 0`` and the friction cone
+  ``mu F_n -/+ F_t >= 0`` (model outputs ``leg_force_*``, ``friction_margin_*``);
+* airborne legs (``clearance``): foot height above the terrain
+  ``touchdown_*(x, p) >= 0``, except in the phase right after the leg's
+  lift-off, where ``touchdown_*(x, p) >= touchdown_*(x_j(0), p_j)``: at zero axial
+  force ``k (l0 - l) = c ldot`` the leg is shorter than l0 (it extends, and
+  F >= 0 since touchdown at l0 keeps l <= l0), the massless prismatic part snaps
+  back to l0, so the foot starts ``(l0 - l) cos gamma`` below the ground and
+  must only not sink further (with c = 0 that floor is 0);
+* touchdown at the end of a phase: ``touchdown_<leg>(x_j(T_j), p_j) = 0`` (foot on
+  the terrain with the leg at l0; the map then puts the foot into p_post);
+* lift-off at the end of a phase: ``liftoff_<leg>(x_j(T_j), p_j) = 0`` (zero axial force);
+* mean speed ``L = v_des T`` (or ``v_min T <= L <= v_max T``);
+* apex: in flight phase ``a`` the CoM is ballistic, its apex height is
+  ``y_c(0) + vy_c(0)^2 / (2 g_n)`` reached at ``vy_c(0) / g_n`` in ``[0, T_a]``;
+  apex = h_des (or free) and ``l0 + 0.01 <= apex <= l0 + 0.10`` (seed eq. 24);
+  the CoM height stays at or below the apex at every collocation point and
+  interval start of the stride (the apex is the stride's highest point);
+* take-off speed ``|v_c| <= v_escape`` at the start of every flight (``escape_limit``).
+
+Costs
+-----
+``seed``: (1/T int sum_i |tau_i| dt)^2 [N^2 m^2], the seed's (mean torque)^2,
+exact through slacks tau = tau_pos - tau_neg, tau_pos, tau_neg >= 0 per
+interval (tau is constant on each interval, so the integral is the sum of
+h_k (tau_pos + tau_neg)); ``J1``: 1 / (m_t g L) int sum_i tau_i^2 dt [N m s]
+(motor heat per weight and distance, as the biped's J1).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from spacegaits_ocp.bodies import get_body
+from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
+from spacegaits_ocp.models.virtual_leg import VirtualLegModel
+from spacegaits_ocp.transcription.collocation import CollocationScheme, GridScales
+from spacegaits_ocp.transcription.multiphase import (
+    MultiphaseOCP,
+    PhaseSetup,
+    PhaseValues,
+    point_function,
+    validate_sequence,
+)
+from spacegaits_ocp.transcription.nlp import NLP, NLPResult
+
+#: Named phase sequences of one stride (the last phase is followed by the first).
+SEQUENCES: dict[str, tuple[str, ...]] = {
+    "bound": ("rear_stance", "flight", "front_stance", "flight"),
+    "bound_double": ("rear_stance", "double_stance", "front_stance", "flight"),
+    "pronk": ("double_stance", "flight"),
+}
+COSTS = ("seed", "J1")
+DESIGN_MODES = ("free", "fixed")
+#: Seed eq. (24): bounds of the design variables.
+STIFFNESS_BOUNDS = (100.0, 20000.0)  # [N/m]
+REST_LENGTH_BOUNDS = (0.20, 0.40)  # [m]
+HALF_DISTANCE_BOUNDS = (0.20, 0.30)  # [m]
+#: Seed eq. (24): l0 + 0.01 <= h_des <= l0 + 0.10 [m].
+APEX_ABOVE_REST_LENGTH = (0.01, 0.10)
+#: Seed eq. (24): 0.1 <= xdot_des <= 5.0 [m/s].
+SPEED_BOUNDS = (0.1, 5.0)
+#: Seed eq. (25): start of the design variables (k [N/m], l0 [m], d [m]).
+SEED_DESIGN_START = (6000.0, 0.25, 0.20)
+
+
+@dataclass
+class QuadrupedGaitSettings:
+    """Settings of one quadruped gait problem (defaults: the seed's section 5.4).
+
+    Attributes
+    ----------
+    phases : str or tuple of str
+        A name of :data:`SEQUENCES` or an explicit cyclic list of phase names.
+    body : str
+        Celestial body (:mod:`spacegaits_ocp.bodies`); sets g.
+    speed : float or None
+        Mean forward speed L / T [m/s]; None: free within ``speed_bounds``.
+    speed_bounds : tuple of float
+        [m/s] (seed eq. 24: 0.1 .. 5.0).
+    apex_height : float or None
+        CoM apex height in the apex flight [m] (Table 3: 0.32); None: free within
+        ``l0 + apex_above_rest_length``.
+    apex_phase : int or None
+        Index in the sequence of the flight phase whose apex is constrained;
+        None: the first flight phase (no apex constraint if there is none).
+    apex_above_rest_length : tuple of float
+        (low, high) [m]: l0 + low <= apex <= l0 + high (seed eq. 24).
+    design : str
+        ``"free"``: k, l0, d are decision variables within the bounds below;
+        ``"fixed"``: the values of the parameters (k, l0_rear, d).
+    stiffness_bounds, rest_length_bounds, half_distance_bounds : tuple of float
+        Seed eq. (24) [N/m], [m], [m].
+    design_start : tuple of float
+        (k, l0, d) initial guess when free (seed eq. 25).
+    cost : str
+        ``"seed"`` (mean |tau| summed over the hips, squared) or ``"J1"``.
+    passive : bool
+        Fix tau = 0 (a passive gait; the cost is then identically 0).
+    torque_max : float
+        |tau| bound per VLeg [N m].
+    escape_limit : bool
+        Bound the take-off speed by the body's escape velocity.
+    clearance : bool
+        Airborne feet stay above the terrain.
+    intervals : int or dict
+        Mesh intervals per phase (a dict maps phase names to counts).
+    scheme, degree : str, int
+        Collocation scheme and degree.
+    duration_bounds : tuple of float
+        (min, max) duration of every phase [s].
+    ipopt : dict
+        Extra IPOPT options.
+    """
+
+    phases: str | tuple[str, ...] = "bound"
+    body: str = "Earth"
+    speed: float | None = 1.0
+    speed_bounds: tuple[float, float] = SPEED_BOUNDS
+    apex_height: float | None = 0.32
+    apex_phase: int | None = None
+    apex_above_rest_length: tuple[float, float] = APEX_ABOVE_REST_LENGTH
+    design: str = "free"
+    stiffness_bounds: tuple[float, float] = STIFFNESS_BOUNDS
+    rest_length_bounds: tuple[float, float] = REST_LENGTH_BOUNDS
+    half_distance_bounds: tuple[float, float] = HALF_DISTANCE_BOUNDS
+    design_start: tuple[float, float, float] = SEED_DESIGN_START
+    cost: str = "seed"
+    passive: bool = False
+    torque_max: float = 30.0
+    escape_limit: bool = False
+    clearance: bool = True
+    intervals: int | dict = 10
+    scheme: str = "radau"
+    degree: int = 3
+    duration_bounds: tuple[float, float] = (0.005, 2.0)
+    ipopt: dict = field(default_factory=dict)
+
+    def sequence(self, model: VirtualLegModel, source: str = "command line") -> list[str]:
+        """The validated phase sequence."""
+        names = self.phases
+        if isinstance(names, str):
+            if names not in SEQUENCES:
+                raise InputError(source, "phases", names, "one of " + ", ".join(SEQUENCES) + " or a list of phases")
+            names = SEQUENCES[names]
+        return validate_sequence(list(names), list(model.phases), lambda a, b: (a, b) in model.transitions,
+                                 source=source, key="phases")
+
+    def validate(self, source: str = "command line") -> None:
+        """Raise :class:`InputError` for a bad setting."""
+        if self.cost not in COSTS:
+            raise InputError(source, "cost", self.cost, ", ".join(COSTS))
+        if self.design not in DESIGN_MODES:
+            raise InputError(source, "design", self.design, ", ".join(DESIGN_MODES))
+        if self.speed is not None and not (np.isfinite(self.speed) and self.speed > 0):
+            raise InputError(source, "speed", self.speed, "a speed > 0 m/s, or free")
+        if self.apex_height is not None and not (np.isfinite(self.apex_height) and self.apex_height > 0):
+            raise InputError(source, "apex_height", self.apex_height, "a height > 0 m, or free")
+        if not self.torque_max > 0:
+            raise InputError(source, "torque_max", self.torque_max, "> 0 N m")
+        lo, hi = self.duration_bounds
+        if not 0 < lo < hi:
+            raise InputError(source, "duration_bounds", self.duration_bounds, "0 < min < max [s]")
+        get_body(self.body, source=source)
+
+
+@dataclass
+class GuessShape:
+    """Knobs of the SLIP-like initial guess (varied by :meth:`QuadrupedGaitOCP.random_shape`).
+
+    Attributes
+    ----------
+    speed : float
+        Forward speed of the guess [m/s].
+    stance_factor : float
+        Stance time of each leg as a multiple of pi sqrt((m_t / 2) / k) [-].
+    apex_rise : float
+        Hip rise above touchdown height in each leg's air time [m] (sets the flight times).
+    k, l0, d : float
+        Design values of the guess [N/m], [m], [m].
+    pitch : float
+        Amplitude of an extra pitch oscillation over the stride [rad].
+    """
+
+    speed: float
+    stance_factor: float
+    apex_rise: float
+    k: float
+    l0: float
+    d: float
+    pitch: float = 0.0
+
+
+@dataclass
+class QuadrupedGaitResult:
+    """One solved quadruped gait.
+
+    Attributes
+    ----------
+    sequence : list of str
+        Phase names of the stride.
+    success : bool
+        IPOPT converged (``Solve_Succeeded`` / ``Solved_To_Acceptable_Level``).
+    status : str
+        IPOPT's return status.
+    iterations : int
+    solve_time, build_time : float
+        Wall times of the IPOPT call and of the NLP build [s].
+    durations : numpy.ndarray
+        (n,) phase durations [s].
+    k, l0, d : float
+        Stiffness [N/m], rest length [m], CoM-to-hip distance [m].
+    cost_name : str
+    cost : float
+        The minimised cost (``seed`` [N^2 m^2] or ``J1``).
+    costs : dict
+        Both costs evaluated on the solution: ``seed`` and ``J1``.
+    mean_abs_torque : float
+        1/T int sum |tau| dt [N m].
+    stride_time, stride_length, speed : float
+        T [s], L [m], L / T [m/s].
+    apex_height : float or None
+        Ballistic CoM apex of the apex flight [m].
+    max_violation : float
+        Largest constraint or bound violation.
+    phases : list of PhaseValues
+        Numeric trajectories per phase.
+    nlp : NLPResult
+    """
+
+    sequence: list[str]
+    success: bool
+    status: str
+    iterations: int
+    solve_time: float
+    build_time: float
+    durations: np.ndarray
+    k: float
+    l0: float
+    d: float
+    cost_name: str
+    cost: float
+    costs: dict
+    mean_abs_torque: float
+    stride_time: float
+    stride_length: float
+    speed: float
+    apex_height: float | None
+    max_violation: float
+    phases: list[PhaseValues] = field(repr=False, default_factory=list)
+    nlp: NLPResult | None = field(repr=False, default=None)
+
+
+def _sym(fn: ca.Function):
+    return [ca.SX.sym(n, fn.size1_in(i)) for i, n in enumerate(fn.name_in())]
+
+
+def _com_function(ph) -> ca.Function:
+    """``com_state(x, p) -> (com (2,), com_velocity (2,))`` of a phase (SX, point options)."""
+    x, p = ca.SX.sym("x", ph.nx), ca.SX.sym("p", ph.np)
+    out = ph.outputs(x=x, xdot=ca.SX.zeros(ph.nx), u=ca.SX.zeros(ph.nu), p=p)
+    fn = ca.Function(f"{ph.name}_com_state", [x, p], [out["com"], out["com_velocity"]], ["x", "p"],
+                     ["com", "com_velocity"])
+    return point_function(fn)
+
+
+class QuadrupedGaitOCP:
+    """The sagittal quadruped's periodic-gait NLP.
+
+    Parameters
+    ----------
+    settings : QuadrupedGaitSettings
+    params : SagittalParameters, optional
+        Physical constants (Table 3 defaults); g is replaced by the body's gravity,
+        and k, l0, d are ignored when the design is free.
+    model : VirtualLegModel, optional
+    source : str
+        Where the settings came from (for :class:`InputError`).
+    """
+
+    def __init__(self, settings: QuadrupedGaitSettings | None = None, params: SagittalParameters | None = None,
+                 model: VirtualLegModel | None = None, source: str = "command line"):
+        self.settings = settings or QuadrupedGaitSettings()
+        self.settings.validate(source)
+        self.model = model or sagittal_model()
+        self.sequence = self.settings.sequence(self.model, source)
+        self.body = get_body(self.settings.body, source=source)
+        base = params or SagittalParameters()
+        self.params = dataclasses.replace(base, g=self.body.g)
+        self.scheme = CollocationScheme.make(self.settings.scheme, self.settings.degree)
+        self.phases = [self.model.phase(n) for n in self.sequence]
+        self.transitions = [self.model.transition(a, self.sequence[(j + 1) % len(self.sequence)])
+                            for j, a in enumerate(self.sequence)]
+        self.names = list(SagittalParameters.field_names())
+        self.nlp = NLP()
+        t0 = time.perf_counter()
+        self._build()
+        self.build_time = time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ sizes
+    def intervals(self, name: str) -> int:
+        iv = self.settings.intervals
+        n = int(iv.get(name, 10)) if isinstance(iv, dict) else int(iv)
+        if n < 1:
+            raise InputError("command line", "intervals", n, ">= 1")
+        return n
+
+    @property
+    def weight(self) -> float:
+        """W = m_t g [N]."""
+        return self.params.total_mass * self.params.g
+
+    def _pidx(self, name: str) -> int:
+        return self.names.index(name)
+
+    # ------------------------------------------------------------------ build
+    def _build(self) -> None:
+        s, par, nlp = self.settings, self.params, self.nlp
+        W = self.weight
+        g_n = par.g * np.cos(par.phi)
+        if s.design == "free":
+            k0, l00, d0 = s.design_start
+            k = nlp.variable("k", 1, *s.stiffness_bounds, k0, scale=1e3)
+            l0 = nlp.variable("l0", 1, *s.rest_length_bounds, l00, scale=0.1)
+            d = nlp.variable("d", 1, *s.half_distance_bounds, d0, scale=0.1)
+        else:
+            k, l0, d = ca.MX(par.k), ca.MX(par.l0_rear), ca.MX(par.d)
+        self.k_sym, self.l0_sym, self.d_sym = k, l0, d
+        entries = [ca.MX(v) for v in par.to_vector()]
+        entries[self._pidx("k")] = k
+        entries[self._pidx("l0_rear")] = l0
+        entries[self._pidx("l0_front")] = l0
+        entries[self._pidx("d")] = d
+        p = ca.vertcat(*entries)
+
+        self.apex_index = self._apex_index()
+        l0_typ = float(s.design_start[1]) if s.design == "free" else par.l0_rear
+        tau_scale = max(0.1 * W * l0_typ, 1e-6)
+        self.tau_scale = tau_scale
+        v_typ = s.speed if s.speed is not None else 1.0
+        setups = []
+        self._path_rows = []
+        for j, ph in enumerate(self.phases):
+            N = self.intervals(ph.name)
+            fr = np.full(N, 1.0 / N)
+            path, rows = self._path_function(ph)
+            self._path_rows.append(rows)
+            setups.append(PhaseSetup(
+                fractions=fr, duration_bounds=s.duration_bounds, duration_init=0.1,
+                x_bounds=self._state_bounds(ph), u_bounds=self._input_bounds(), path=path,
+                scales=self._scales(ph, v_typ, tau_scale)))
+        shift_params = ("foot_rear_x", "foot_front_x")
+        ocp = MultiphaseOCP.build(nlp, self.phases, [t.map for t in self.transitions], self.scheme, setups, p,
+                                  shift_state="x", shift_params=shift_params,
+                                  stride_length_bounds=(0.0, np.inf), stride_length_init=0.2,
+                                  stride_length_scale=0.2)
+        self.ocp = ocp
+        T, L = ocp.stride_time, ocp.stride_length
+        self.T_sym, self.L_sym = T, L
+
+        # ----- apex of the CoM in one flight phase (ballistic), the stride's highest CoM point
+        self.apex_sym = None
+        if self.apex_index is not None:
+            a = self.apex_index
+            out = _com_function(self.phases[a])(x=ocp.x_start(a), p=ocp.params[a])
+            yc, vyc = out["com"][1], out["com_velocity"][1]
+            apex = yc + vyc**2 / (2 * g_n)
+            self.apex_sym = apex
+            nlp.constraint("apex.rising", vyc, 0, np.inf)
+            nlp.constraint("apex.within_flight", g_n * ocp.durations[a] - vyc, 0, np.inf)
+            if s.apex_height is not None:
+                nlp.constraint("apex.height", apex - s.apex_height, 0, 0, scale=0.01)
+            lo, hi = s.apex_above_rest_length
+            nlp.constraint("apex.above_rest_length", apex - l0, lo, hi, scale=0.01)
+
+        # ----- path constraints and clearance floors
+        for j, (ph, grid, groups) in enumerate(zip(self.phases, ocp.grids, self._path_rows)):
+            pre = ocp.prefix(j)
+            g = grid.path_values
+            just_lifted = self._lifted_into(j)
+            for kind, leg, rows in groups:
+                gv = g[rows, :]
+                if kind in ("force", "friction"):
+                    nlp.constraint(f"{pre}.{kind}_{leg}", gv, 0, np.inf, scale=W)
+                elif kind == "com_height":
+                    nlp.constraint(f"{pre}.com_below_apex", self.apex_sym - gv, 0, np.inf, scale=0.01)
+                elif leg in just_lifted:
+                    h0 = point_function(ph.touchdown)(x=ocp.x_start(j), p=ocp.params[j])[f"touchdown_{leg}"]
+                    nlp.constraint(f"{pre}.clearance_{leg}", gv - h0, 0, np.inf, scale=0.01)
+                else:
+                    nlp.constraint(f"{pre}.clearance_{leg}", gv, 0, np.inf, scale=0.01)
+
+        # ----- events at the phase ends
+        for j, tr in enumerate(self.transitions):
+            ph, xe, pj = self.phases[j], ocp.x_end(j), ocp.params[j]
+            pre = ocp.prefix(j)
+            if tr.event == "touchdown":
+                out = point_function(ph.touchdown)(x=xe, p=pj)
+                for leg in tr.legs:
+                    nlp.constraint(f"{pre}.touchdown_{leg}", out[f"touchdown_{leg}"], 0, 0, scale=0.01)
+            else:
+                out = point_function(ph.liftoff)(x=xe, p=pj)
+                for leg in tr.legs:
+                    nlp.constraint(f"{pre}.liftoff_{leg}", out[f"liftoff_{leg}"], 0, 0, scale=W)
+
+        # ----- mean speed
+        if s.speed is not None:
+            nlp.constraint("speed", L - s.speed * T, 0, 0, scale=0.1)
+        else:
+            nlp.constraint("speed.min", L - s.speed_bounds[0] * T, 0, np.inf, scale=0.1)
+            nlp.constraint("speed.max", s.speed_bounds[1] * T - L, 0, np.inf, scale=0.1)
+
+        # ----- take-off speed below the escape velocity
+        if s.escape_limit:
+            v_esc = self.body.escape_velocity
+            for j, ph in enumerate(self.phases):
+                if ph.stance_legs:
+                    continue
+                vc = _com_function(ph)(x=ocp.x_start(j), p=ocp.params[j])["com_velocity"]
+                nlp.constraint(f"{ocp.prefix(j)}.takeoff_speed", ca.sumsqr(vc), 0, v_esc**2,
+                               scale=max(v_esc**2, 1e-12))
+
+        # ----- costs
+        heat = 0
+        abs_int = 0
+        abs_exact = 0
+        for j, grid in enumerate(ocp.grids):
+            U, h = grid.U, grid.h
+            heat = heat + ca.sum2(h * ca.sum1(U**2))
+            abs_exact = abs_exact + ca.sum2(h * ca.sum1(ca.fabs(U)))
+            if s.cost == "seed" and not s.passive:
+                pre = ocp.prefix(j)
+                pos = nlp.variable(f"{pre}.tau_pos", U.shape, lb=0.0, scale=tau_scale)
+                neg = nlp.variable(f"{pre}.tau_neg", U.shape, lb=0.0, scale=tau_scale)
+                nlp.constraint(f"{pre}.tau_split", U - (pos - neg), 0, 0, scale=tau_scale)
+                # running integral over the stride, interval by interval (no dense row: a
+                # constraint touching every slack would force one Jacobian colour per slack)
+                C = nlp.variable(f"{pre}.abs_torque_integral", (1, grid.N), 0.0, np.inf, 0.0,
+                                 scale=tau_scale * 0.1)
+                prev = ca.horzcat(abs_int, C[:, : grid.N - 1])
+                nlp.constraint(f"{pre}.abs_torque_integral", C - prev - h * ca.sum1(pos + neg), 0, 0,
+                               scale=tau_scale * 0.01)
+                abs_int = C[:, grid.N - 1]
+        seed_cost = (abs_exact / T) ** 2
+        J1 = heat / (W * L)
+        self.cost_exprs = {"seed": seed_cost, "J1": J1, "mean_abs_torque": abs_exact / T}
+        if s.passive:
+            objective = ca.MX(0)
+        elif s.cost == "seed":
+            # M = 1/T int sum |tau| dt as a variable: M T = int ..., objective M^2.  Squaring
+            # the quadrature itself would couple every slack in a dense Hessian block
+            # (IPOPT's Hessian 78 ms against 25 ms per evaluation on the bound).
+            M = nlp.variable("mean_abs_torque", 1, 0.0, np.inf, 0.5, scale=tau_scale)
+            nlp.constraint("mean_abs_torque", M * T - abs_int, 0, 0, scale=tau_scale * 0.1)
+            objective = M**2
+        else:
+            objective = J1
+        nlp.minimize(objective)
+        nlp.objective_scale = 1.0
+        extra = [self.apex_sym] if self.apex_sym is not None else []
+        self._summary_fn = nlp.function(
+            "quadruped_summary",
+            ca.vertcat(seed_cost, J1, abs_exact / T, T, L, k, l0, d, *extra))
+
+    def _lifted_into(self, j: int) -> tuple[str, ...]:
+        """Legs that lift off at the transition into phase j."""
+        tr = self.transitions[j - 1]  # j = 0: the wrap
+        return tr.legs if tr.event == "liftoff" else ()
+
+    def _apex_index(self) -> int | None:
+        flights = [j for j, ph in enumerate(self.phases) if not ph.stance_legs]
+        a = self.settings.apex_phase
+        if a is None:
+            return flights[0] if flights else None
+        if a not in flights:
+            raise InputError("command line", "apex_phase", a,
+                             "the index of a flight phase in the sequence: " + ", ".join(map(str, flights)))
+        return a
+
+    def _state_bounds(self, ph) -> tuple[np.ndarray, np.ndarray]:
+        lb, ub = [], []
+        for n in ph.state_names:
+            if n == "y":
+                lb.append(0.0)
+                ub.append(5.0)
+            elif n == "theta":
+                lb.append(-np.pi / 3)
+                ub.append(np.pi / 3)
+            elif n.startswith("gamma") and not n.endswith("_dot"):
+                lb.append(-np.pi / 2)
+                ub.append(np.pi / 2)
+            else:
+                lb.append(-np.inf)
+                ub.append(np.inf)
+        return np.array(lb), np.array(ub)
+
+    def _input_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        t = 0.0 if self.settings.passive else self.settings.torque_max
+        return np.full(2, -t), np.full(2, t)
+
+    def _scales(self, ph, v: float, tau_scale: float) -> GridScales:
+        par = self.params
+        W = self.weight
+        nq = ph.nq
+        q_names = ph.state_names[:nq]
+        x_sc, rate_sc, acc_sc, row_sc = [], [], [], []
+        for n in q_names:
+            if n == "x":
+                x_sc.append(0.2), rate_sc.append(max(v, 0.1)), acc_sc.append(max(par.g, 0.1)), row_sc.append(W)
+            elif n == "y":
+                x_sc.append(0.3), rate_sc.append(0.5), acc_sc.append(max(par.g, 0.1)), row_sc.append(W)
+            elif n == "theta":
+                x_sc.append(0.2), rate_sc.append(1.0), acc_sc.append(10.0), row_sc.append(W * par.d)
+            else:
+                x_sc.append(0.5), rate_sc.append(3.0), acc_sc.append(30.0), row_sc.append(tau_scale)
+        x = np.r_[x_sc, rate_sc]
+        xdot = np.r_[rate_sc, acc_sc]
+        residual = np.r_[rate_sc, row_sc]
+        return GridScales(x=x, xdot=xdot, u=np.full(2, tau_scale), residual=residual)
+
+    def _path_function(self, ph):
+        """``path(x, xdot, u, p) -> g`` and its row groups ``(kind, leg, slice)``.
+
+        Kinds: ``force`` (axial leg force [N]), ``friction`` (two rows
+        ``mu F_n - F_t``, ``mu F_n + F_t`` [N]) per stance leg, ``clearance``
+        (foot height above the terrain [m]) per airborne leg, ``com_height``
+        (CoM height [m], bounded by the apex) when there is an apex constraint.
+        """
+        x, xdot, u, p = _sym(ph.outputs)
+        out = ph.outputs(x=x, xdot=xdot, u=u, p=p)
+        groups, vals = [], []
+
+        def add(kind, leg, expr):
+            start = sum(int(v.numel()) for v in vals)
+            vals.append(expr)
+            groups.append((kind, leg, slice(start, start + int(expr.numel()))))
+
+        for leg in ph.stance_legs:
+            add("force", leg, out[f"leg_force_{leg}"])
+            add("friction", leg, out[f"friction_margin_{leg}"])
+        if self.apex_index is not None:
+            add("com_height", None, out["com"][1])
+        if self.settings.clearance and ph.airborne_legs:
+            td = ph.touchdown(x=x, p=p)
+            for leg in ph.airborne_legs:
+                add("clearance", leg, td[f"touchdown_{leg}"])
+        if not vals:
+            return None, []
+        fn = ca.Function(f"{ph.name}_gait_path", [x, xdot, u, p], [ca.vertcat(*vals)], ["x", "xdot", "u", "p"],
+                         ["g"])
+        return fn, groups
+
+    # ------------------------------------------------------------- guesses
+    def default_shape(self) -> GuessShape:
+        s, par = self.settings, self.params
+        if s.design == "free":
+            k, l0, d = s.design_start
+        else:
+            k, l0, d = par.k, par.l0_rear, par.d
+        v = s.speed if s.speed is not None else 0.5 * (s.speed_bounds[0] + min(s.speed_bounds[1], 2.0))
+        h = s.apex_height if s.apex_height is not None else l0 + np.mean(s.apex_above_rest_length)
+        return GuessShape(speed=v, stance_factor=1.0, apex_rise=max(h - 0.97 * l0, 0.005), k=k, l0=l0, d=d)
+
+    def random_shape(self, rng: np.random.Generator) -> GuessShape:
+        """A seeded random variation of :meth:`default_shape`."""
+        base = self.default_shape()
+        s = self.settings
+        out = dataclasses.replace(
+            base,
+            stance_factor=float(rng.uniform(0.7, 1.4)),
+            apex_rise=float(base.apex_rise * rng.uniform(0.5, 1.5)),
+            pitch=float(rng.uniform(-0.1, 0.1)),
+        )
+        if s.speed is None:
+            out.speed = float(rng.uniform(s.speed_bounds[0], min(s.speed_bounds[1], 2.0)))
+        if s.design == "free":
+            out.k = float(np.exp(rng.uniform(np.log(2000.0), np.log(10000.0))))
+            out.k = float(np.clip(out.k, *s.stiffness_bounds))
+            out.l0 = float(np.clip(base.l0 + rng.uniform(-0.02, 0.04), *s.rest_length_bounds))
+            out.d = float(np.clip(base.d + rng.uniform(-0.02, 0.05), *s.half_distance_bounds))
+        return out
+
+    def guess(self, shape: GuessShape | None = None) -> np.ndarray:
+        """Decision vector of a SLIP-like gait.
+
+        Each VLeg carries half the total mass on its own spring: its stance lasts
+        ``stance_factor * pi sqrt((m_t / 2) / k)`` (half a period of that
+        spring-mass); during its air time its hip flies ballistically and rises by
+        ``apex_rise``, which fixes the air time ``2 sqrt(2 apex_rise / g_n)`` and so
+        the flight phases' durations.  The feet land symmetrically about the
+        hip's mid-stance position with the leg at l0; the body's height and pitch
+        follow from the two hips; airborne legs swing from lift-off to touchdown
+        angle on a cosine.  Inputs 0; A0 from the model's ode.
+        """
+        shape = shape or self.default_shape()
+        s, par = self.settings, self.params
+        g_n = par.g * np.cos(par.phi)
+        m_t = par.total_mass
+        seq = self.sequence
+        n = len(seq)
+        stance = [self.model.layout.stance_of(nm) for nm in seq]
+        Ts = shape.stance_factor * np.pi * np.sqrt(0.5 * m_t / shape.k)
+        Ta = 2.0 * np.sqrt(2.0 * shape.apex_rise / max(g_n, 1e-9))
+        dur = self._guess_durations(stance, Ts, Ta, s.duration_bounds)
+        T = float(np.sum(dur))
+        starts = np.r_[0.0, np.cumsum(dur)[:-1]]
+        v, l0, d = shape.speed, shape.l0, shape.d
+        L = v * T
+        legs = self.model.layout.legs
+        sign = {legs[0]: -1.0, legs[1]: 1.0}
+        info = {(leg, j): self._leg_schedule(stance, dur, i, j) for i, leg in enumerate(legs) for j in range(n)}
+
+        def touchdown_geometry(Tst):
+            half = min(0.5 * v * Tst, 0.9 * l0)
+            return np.sqrt(l0**2 - half**2), np.arcsin(half / l0)
+
+        def leg_height_angle(leg, j, t):
+            """Hip height [m] and, when airborne, leg angle [rad] of a leg at stride time t in phase j."""
+            sch = info[(leg, j)]
+            if sch is None:  # never lands: leg vertical, hip at l0 + rise
+                return l0 + shape.apex_rise, 0.0
+            if sch["stance"]:
+                y_td, _ = touchdown_geometry(sch["T_stance"])
+                vy = 0.5 * g_n * sch["T_air_next"]
+                A = min(vy * sch["T_stance"] / np.pi, 0.3 * y_td)
+                return y_td - A * np.sin(np.pi * (t - sch["t_td"]) / sch["T_stance"]), None
+            y_lo, g_lo = touchdown_geometry(sch["T_stance_prev"])
+            y_td, g_td = touchdown_geometry(sch["T_stance_next"])
+            Ta_ = sch["T_air"]
+            since = t - sch["t_lo"]
+            vy = (y_td - y_lo) / Ta_ + 0.5 * g_n * Ta_
+            y = y_lo + vy * since - 0.5 * g_n * since**2
+            blend = 0.5 * (1.0 - np.cos(np.pi * since / Ta_))
+            return y, -g_lo + (g_lo + g_td) * blend
+
+        def state(ph, j, t):
+            yr = leg_height_angle(legs[0], j, t)[0]
+            yf = leg_height_angle(legs[1], j, t)[0]
+            th = np.arcsin(np.clip((yf - yr) / (2 * d), -0.9, 0.9)) + shape.pitch * np.sin(2 * np.pi * t / T)
+            q = [v * t, 0.5 * (yr + yf), th]
+            q += [leg_height_angle(leg, j, t)[1] for leg in ph.airborne_legs]
+            return np.array(q)
+
+        def state_and_rate(ph, j, t, eps=1e-6):
+            q = state(ph, j, t)
+            qd = (state(ph, j, t + eps) - state(ph, j, t - eps)) / (2 * eps)
+            return np.r_[q, qd]
+
+        def foot_x(leg, j):
+            """Landing point along the ground: the hip's position at mid-stance."""
+            sch = info[(leg, j)]
+            return v * (sch["t_td"] + 0.5 * sch["T_stance"]) + sign[leg] * d
+
+        ocp = self.ocp
+        vals = {}
+        if s.design == "free":
+            vals.update(k=shape.k, l0=shape.l0, d=shape.d)
+        pvec = par.to_vector()
+        pvec[self._pidx("k")] = shape.k
+        pvec[self._pidx("l0_rear")] = pvec[self._pidx("l0_front")] = l0
+        pvec[self._pidx("d")] = d
+        vals["durations"] = dur
+        vals["stride_length"] = L
+        phase_states = []
+        for j, ph in enumerate(self.phases):
+            grid = ocp.grids[j]
+            times = grid.times(dur[j])
+            tm = starts[j] + times["mesh"]
+            tc = starts[j] + times["collocation"]
+            Xm = np.column_stack([state_and_rate(ph, j, t) for t in tm])
+            Xc = np.column_stack([state_and_rate(ph, j, t) for t in tc])
+            N = grid.N
+            pj = pvec.copy()
+            for leg, ab in zip(legs, ("rear", "front")):
+                if leg in ph.stance_legs:
+                    pj[self._pidx(f"foot_{ab}_x")] = foot_x(leg, j)
+                    pj[self._pidx(f"foot_{ab}_y")] = getattr(par, f"ground_{ab}")
+            U = np.zeros((2, N))
+            A0 = np.array(ph.ode.map(N)(Xm[:, :N], U, np.tile(pj[:, None], N)))
+            bad = ~np.all(np.isfinite(A0), axis=0)
+            if np.any(bad):  # massless airborne leg: the ode is singular; use the guess's rates
+                fd = np.column_stack([
+                    (state_and_rate(ph, j, t + 1e-5) - state_and_rate(ph, j, t - 1e-5)) / 2e-5 for t in tm[:N]])
+                A0[:, bad] = fd[:, bad]
+            st = {"X": Xm, "Xc": Xc, "U": U, "A0": A0}
+            if not self.scheme.end_is_collocated:
+                st["A1"] = np.array(ph.ode.map(N)(Xm[:, 1:], U, np.tile(pj[:, None], N)))
+                st["A1"][~np.isfinite(st["A1"])] = 0.0
+            phase_states.append(st)
+            if j == 0 and ocp.cyclic:
+                vals["cyclic_params"] = pj[ocp.cyclic]
+        ocp.guess_vector(vals, phase_states)
+        return self.nlp.vector(vals)
+
+    @staticmethod
+    def _leg_schedule(stance, dur, i: int, j: int) -> dict | None:
+        """Where phase j lies in leg i's stance/air cycle (stride times, unwrapped).
+
+        Returns None when the leg never touches down; otherwise, in stance:
+        ``t_td`` and ``T_stance`` of the stance block containing phase j and
+        ``T_air_next`` of the air block after it; airborne: ``t_lo``, ``T_air``
+        of the air block and the durations of the stance blocks before and after.
+        """
+        n = len(stance)
+        if not any(st[i] for st in stance):
+            return None
+        starts = np.r_[0.0, np.cumsum(dur)[:-1]]
+        T = float(np.sum(dur))
+
+        def start(k):  # unwrapped start time of phase index k (any integer)
+            return starts[k % n] + T * (k // n)
+
+        def block_around(k, value):
+            """Unwrapped [first, last] phase indices of the run of stance[.][i] == value containing k."""
+            a = k
+            while stance[(a - 1) % n][i] == value and k - a < n:
+                a -= 1
+            b = k
+            while stance[(b + 1) % n][i] == value and b - k < n:
+                b += 1
+            return a, b
+
+        if stance[j][i]:
+            a, b = block_around(j, True)
+            t_td, t_lo = start(a), start(b + 1)
+            a2, b2 = block_around(b + 1, False)
+            return {"stance": True, "t_td": t_td, "T_stance": t_lo - t_td, "T_air_next": start(b2 + 1) - start(a2)}
+        a, b = block_around(j, False)
+        t_lo, t_td = start(a), start(b + 1)
+        pa, pb = block_around(a - 1, True)
+        na, nb = block_around(b + 1, True)
+        return {"stance": False, "t_lo": t_lo, "T_air": t_td - t_lo, "T_stance_prev": start(pb + 1) - start(pa),
+                "T_stance_next": start(nb + 1) - start(na)}
+
+    @staticmethod
+    def _guess_durations(stance, Ts, Ta, bounds) -> np.ndarray:
+        """Phase durations: each leg's stance block lasts about Ts, its air time about Ta.
+
+        Stance phases start at Ts; each leg's stance blocks are rescaled in turn
+        to last Ts (a few sweeps settle phases shared by both legs); the flight
+        phases (all equal) then make up each leg's air time Ta on average.
+        """
+        n = len(stance)
+        flight = np.array([not any(st) for st in stance])
+        dur = np.where(flight, 0.0, Ts)
+        blocks = []
+        for i in range(2):
+            for j in range(n):
+                if stance[j][i] and not stance[j - 1][i]:
+                    idx, jj = [], j
+                    while stance[jj % n][i] and len(idx) < n:
+                        idx.append(jj % n)
+                        jj += 1
+                    blocks.append((i, idx))
+        for _ in range(20):
+            for _, idx in blocks:
+                dur[idx] *= Ts / dur[idx].sum()
+        if flight.any():
+            nf = int(flight.sum())
+            est = []
+            for i in range(2):
+                air_fixed = sum(dur[j] for j in range(n) if not stance[j][i] and not flight[j])
+                nblocks = max(1, sum(1 for b in blocks if b[0] == i))
+                est.append((Ta * nblocks - air_fixed) / nf)
+            dur[flight] = max(float(np.mean(est)), 0.02)
+        return np.clip(dur, bounds[0] * 1.01, bounds[1] * 0.99)
+
+    # --------------------------------------------------------------- solve
+    def build_solver(self) -> float:
+        """Create the IPOPT solver (MX graph, ``expand=False``); returns its build time [s]."""
+        opts = {"max_iter": 1000}
+        opts.update(self.settings.ipopt)
+        t = self.nlp.build_solver(opts, expand=False)
+        self.build_time += t
+        return t
+
+    def solve(self, w0: np.ndarray | None = None) -> QuadrupedGaitResult:
+        if self.nlp._solver is None:
+            self.build_solver()
+        w0 = self.guess() if w0 is None else w0
+        res = self.nlp.solve(w0)
+        return self.result(res)
+
+    def result(self, res: NLPResult) -> QuadrupedGaitResult:
+        vals = np.array(self._summary_fn(res.w)).ravel()
+        seed_cost, J1, mean_abs, T, L, k, l0, d = vals[:8]
+        apex = float(vals[8]) if self.apex_sym is not None else None
+        costs = {"seed": float(seed_cost), "J1": float(J1)}
+        return QuadrupedGaitResult(
+            sequence=list(self.sequence), success=res.success, status=res.status, iterations=res.iterations,
+            solve_time=res.wall_time, build_time=self.build_time, durations=res.block("durations").ravel(),
+            k=float(k), l0=float(l0), d=float(d), cost_name=self.settings.cost,
+            cost=0.0 if self.settings.passive else costs[self.settings.cost], costs=costs,
+            mean_abs_torque=float(mean_abs), stride_time=float(T), stride_length=float(L),
+            speed=float(L / T), apex_height=apex, max_violation=res.max_violation,
+            phases=self.ocp.values(res), nlp=res)
+
+    def parameters(self, res: NLPResult | QuadrupedGaitResult) -> list[np.ndarray]:
+        """(np,) numeric parameter vector of every phase (design values and feet in place)."""
+        vals = res.phases if isinstance(res, QuadrupedGaitResult) else self.ocp.values(res)
+        return [v.p for v in vals]
+
+
+def solve_gait(settings: QuadrupedGaitSettings | None = None, params: SagittalParameters | None = None,
+               seed: int | None = None, source: str = "command line") -> QuadrupedGaitResult:
+    """Build and solve one quadruped gait.
+
+    Parameters
+    ----------
+    settings : QuadrupedGaitSettings, optional
+    params : SagittalParameters, optional
+    seed : int, optional
+        None: the default SLIP-like guess; an integer: a seeded random variation of it.
+    """
+    ocp = QuadrupedGaitOCP(settings, params, source=source)
+    shape = ocp.default_shape() if seed is None else ocp.random_shape(np.random.default_rng(seed))
+    return ocp.solve(ocp.guess(shape))
+
+
+def solve_bound(settings: QuadrupedGaitSettings | None = None, params: SagittalParameters | None = None,
+                seed: int | None = None, source: str = "command line") -> QuadrupedGaitResult:
+    """Solve a bound (``rear_stance, flight, front_stance, flight``) unless the
+    settings name another sequence."""
+    settings = settings or QuadrupedGaitSettings(phases="bound")
+    return solve_gait(settings, params, seed=seed, source=source)
+
+
+__all__ = [
+    "COSTS",
+    "GuessShape",
+    "QuadrupedGaitOCP",
+    "QuadrupedGaitResult",
+    "QuadrupedGaitSettings",
+    "SEQUENCES",
+    "solve_bound",
+    "solve_gait",
+]
