@@ -110,32 +110,41 @@ def extract(ocp: BipedGaitOCP, res: NLPResult, info: SolverInfo) -> Solution:
 _WORKER: dict = {}
 
 
+def _build_solvers(problem: Problem, ocp: BipedGaitOCP) -> float:
+    """A cold-start solver and a warm-start one (small initial barrier) of the same NLP."""
+    expand = problem["solver"]["expand"]
+    return (ocp.nlp.build_solver(ipopt_options(problem), expand=expand)
+            + ocp.nlp.build_solver(ipopt_options(problem, warm=True), expand=expand, name="warm"))
+
+
 def _worker_init(problem: Problem, fractions: np.ndarray, cost: str | None) -> None:
     model = build_biped()
     ocp = BipedGaitOCP(problem, model, fractions, cost=cost)
-    build = ocp.nlp.build_solver(ipopt_options(problem), expand=problem["solver"]["expand"])
-    _WORKER.update(ocp=ocp, build=build)
+    _WORKER.update(ocp=ocp, build=_build_solvers(problem, ocp))
 
 
-def _worker_solve(w0: np.ndarray):
-    res = _WORKER["ocp"].nlp.solve(w0)
+def _worker_solve(job: tuple[np.ndarray, str]):
+    w0, solver = job
+    res = _WORKER["ocp"].nlp.solve(w0, solver=solver)
     return res.w, res.status, res.success, res.iterations, res.wall_time, res.time_function_eval, \
         res.f, res.max_violation
 
 
 def _guesses(ocp: BipedGaitOCP, starts: int, seed: int, warm: Solution | None,
-             also_from: list[Solution]) -> list[np.ndarray]:
-    """Guess 0: the warm-start solution or the analytic default; then ``starts - 1``
-    seeded random variations; then one guess per solution of ``also_from``."""
+             also_from: list[Solution]) -> list[tuple[np.ndarray, str]]:
+    """(guess, solver) pairs.  Guess 0: the warm-start solution or the analytic default;
+    then ``starts - 1`` seeded random variations; then one guess per solution of
+    ``also_from``.  Guesses taken from solutions use the warm-start solver: a default
+    initial barrier would first pull them far from the solution they came from."""
     out = []
     if warm is not None:
-        out.append(ocp.guess_from_solution(warm))
+        out.append((ocp.guess_from_solution(warm), "warm"))
     else:
-        out.append(ocp.guess_from_shape(ocp.default_shape()))
+        out.append((ocp.guess_from_shape(ocp.default_shape()), "default"))
     for i in range(1, starts):
         rng = np.random.default_rng([seed, i])
-        out.append(ocp.guess_from_shape(ocp.random_shape(rng)))
-    out += [ocp.guess_from_solution(s) for s in also_from]
+        out.append((ocp.guess_from_shape(ocp.random_shape(rng)), "default"))
+    out += [(ocp.guess_from_solution(s), "warm") for s in also_from]
     return out
 
 
@@ -144,7 +153,7 @@ def multistart(problem: Problem, model: BipedModel, fractions: np.ndarray, start
                also_from: list[Solution] = ()) -> tuple[BipedGaitOCP, NLPResult, list[dict], float]:
     """Solve the first mesh from several guesses; returns (ocp, best result, per-start log, build s)."""
     ocp = BipedGaitOCP(problem, model, fractions, cost=cost)
-    build = ocp.nlp.build_solver(ipopt_options(problem), expand=problem["solver"]["expand"])
+    build = _build_solvers(problem, ocp)
     guesses = _guesses(ocp, starts, seed, warm, list(also_from))
     results: list[NLPResult] = []
     log = []
@@ -160,8 +169,8 @@ def multistart(problem: Problem, model: BipedModel, fractions: np.ndarray, start
                 _log(progress, f"  start {i + 1}/{len(guesses)}: {status}, objective {f:.6g}, "
                      f"{it} iterations, {wall:.1f} s")
     else:
-        for i, w0 in enumerate(guesses):
-            res = ocp.nlp.solve(w0)
+        for i, (w0, solver) in enumerate(guesses):
+            res = ocp.nlp.solve(w0, solver=solver)
             results.append(res)
             _log(progress, f"  start {i + 1}/{len(guesses)}: {res.status}, objective {res.f:.6g}, "
                  f"{res.iterations} iterations, {res.wall_time:.1f} s")
@@ -271,8 +280,8 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int | No
             _log(progress, "  mesh budget (checks.max_intervals) spent")
             break
         ocp = BipedGaitOCP(problem, model, new)
-        build = ocp.nlp.build_solver(ipopt_options(problem, warm=True), expand=s["expand"])
-        res = ocp.nlp.solve(ocp.guess_from_solution(sol))
+        build = ocp.nlp.build_solver(ipopt_options(problem, warm=True), expand=s["expand"], name="warm")
+        res = ocp.nlp.solve(ocp.guess_from_solution(sol), solver="warm")
         tally.add(res, build)
         meshes.append(len(new))
         sol = extract(ocp, res, info())

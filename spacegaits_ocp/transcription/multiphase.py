@@ -66,30 +66,8 @@ import numpy as np
 
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.phase import Phase
-from spacegaits_ocp.transcription.collocation import (
-    INTERVAL_FUNCTION_OPTIONS,
-    CollocationScheme,
-    GridScales,
-    PhaseGrid,
-)
+from spacegaits_ocp.transcription.collocation import CollocationScheme, GridScales, PhaseGrid
 from spacegaits_ocp.transcription.nlp import NLP, NLPResult
-
-
-def point_function(fn: ca.Function, name: str | None = None, outputs: Sequence[str] | None = None) -> ca.Function:
-    """An SX copy of ``fn`` (its named inputs, the chosen named outputs) with the
-    options of the collocation's interval Function.
-
-    For Functions called once per event in the MX graph (transition maps, event
-    conditions): with forward derivatives disabled CasADi differentiates them
-    through their explicit sparse SX Jacobian.  Measured on the quadruped bound
-    (4 phases, Radau 3, N = 10 each): IPOPT's Hessian took 85 ms per evaluation
-    calling the model's Functions directly, against ... with these copies.
-    """
-    syms = [ca.SX.sym(n, fn.sparsity_in(i)) for i, n in enumerate(fn.name_in())]
-    res = fn.call(dict(zip(fn.name_in(), syms)))
-    outputs = list(fn.name_out()) if outputs is None else list(outputs)
-    return ca.Function(name or f"{fn.name()}_point", syms, [res[o] for o in outputs], list(fn.name_in()), outputs,
-                       INTERVAL_FUNCTION_OPTIONS)
 
 
 def phase_prefix(j: int, name: str) -> str:
@@ -359,7 +337,6 @@ class MultiphaseOCP:
 
         grids, params, x_post, p_post = [], [], [], []
         pj = p0
-        maps = [point_function(m, outputs=["x_post", "p_post"]) for m in maps]
         for j, (ph, setup, mp) in enumerate(zip(phases, setups, maps)):
             grid = PhaseGrid.build(nlp, ph, scheme, setup.fractions, T[j], pj, setup.x_bounds, setup.u_bounds,
                                    path=setup.path, integrand=setup.integrand, prefix=phase_prefix(j, ph.name),

@@ -100,7 +100,7 @@ class NLP:
         self._size = 0
         self._g: list[tuple[str, ca.MX, np.ndarray, np.ndarray]] = []
         self._f = ca.MX(0)
-        self._solver = None
+        self._solvers: dict[str, ca.Function] = {}
         #: IPOPT minimises objective_scale * f (a typical magnitude of f's inverse).
         self.objective_scale = 1.0
 
@@ -189,8 +189,10 @@ class NLP:
         return ca.Function(name, [self.w_sym()], [expr])
 
     # ----- solving -----
-    def build_solver(self, ipopt_options: dict | None = None, expand: bool = True) -> float:
-        """Create the IPOPT solver; returns the build time [s]."""
+    def build_solver(self, ipopt_options: dict | None = None, expand: bool = True,
+                     name: str = "default") -> float:
+        """Create an IPOPT solver of this NLP under ``name`` (several may coexist, e.g. cold-
+        and warm-start options); returns the build time [s]."""
         t0 = time.perf_counter()
         self._wscale = np.concatenate([b.scale.ravel(order="F") for b in self._blocks.values()])
         self._gscale = np.concatenate([sc for _, _, _, _, sc in self._g]) if self._g else np.zeros(0)
@@ -213,14 +215,17 @@ class NLP:
         }
         if ipopt_options:
             opts["ipopt"].update(ipopt_options)
-        self._solver = ca.nlpsol("gait_nlp", "ipopt", nlp, opts)
+        self._solvers[name] = ca.nlpsol(f"gait_nlp_{name}", "ipopt", nlp, opts)
         self._lbg = np.concatenate([lb for _, _, lb, _, _ in self._g])
         self._ubg = np.concatenate([ub for _, _, _, ub, _ in self._g])
         return time.perf_counter() - t0
 
-    def solve(self, w0: np.ndarray | None = None, lam_g0=None, lam_w0=None) -> NLPResult:
-        if self._solver is None:
-            self.build_solver()
+    def solve(self, w0: np.ndarray | None = None, lam_g0=None, lam_w0=None,
+              solver: str = "default") -> NLPResult:
+        """Solve from w0 (physical units) with the solver built under ``solver``."""
+        if solver not in self._solvers:
+            self.build_solver(name=solver)
+        ipopt = self._solvers[solver]
         lbw = np.concatenate([b.lb.ravel(order="F") for b in self._blocks.values()])
         ubw = np.concatenate([b.ub.ravel(order="F") for b in self._blocks.values()])
         w0 = self.initial_vector() if w0 is None else np.asarray(w0, float)
@@ -232,9 +237,9 @@ class NLP:
         if lam_w0 is not None:
             args["lam_x0"] = np.asarray(lam_w0) * ws / self.objective_scale
         t0 = time.perf_counter()
-        sol = self._solver(**args)
+        sol = ipopt(**args)
         wall = time.perf_counter() - t0
-        st = self._solver.stats()
+        st = ipopt.stats()
         w = np.array(sol["x"]).ravel() * ws
         g = np.array(sol["g"]).ravel() * gs
         viol = max(

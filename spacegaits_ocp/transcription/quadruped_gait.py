@@ -21,11 +21,13 @@ Notation for T_j, X_j, p_j, L).  One rest length l0 serves both VLegs.
 m_t = m + 2 m_l total mass [kg]; W = m_t g [N]; g_n = g cos(phi) [m/s^2];
 T = sum_j T_j stride time [s]; L stride length [m]; v = L / T mean speed [m/s].
 
-Decision vector, in order (block names): ``k``, ``l0``, ``d`` (design free
-only), then the stride's blocks (``durations`` (n,), ``stride_length``,
-``cyclic_params``, per-phase ``<j>_<name>.X/.Xc/.U/.A0``), then for the seed cost ``<j>_<name>.tau_pos`` /
-``.tau_neg`` (2, N_j) and ``.abs_torque_integral`` (1, N_j) [N m s] (the running
-integral of sum |tau| over the stride) per phase, and ``mean_abs_torque`` (1,) [N m].
+Decision vector, in order (block names): ``k`` [N/m], ``l0`` [m], ``d`` [m]
+(design free only), then the stride's blocks (``durations`` (n,),
+``stride_length``, ``cyclic_params``, per phase ``<j>_<name>.X/.Xc/.U/.A0``),
+then for the seed cost, per phase, ``<j>_<name>.tau_pos`` / ``.tau_neg`` (2, N_j)
+[N m] and ``.abs_torque_integral`` (1, N_j) [N m s] (the running integral of
+sum |tau| over the stride, interval by interval), and last ``mean_abs_torque``
+(1,) [N m].
 
 Constraints
 -----------
@@ -77,7 +79,6 @@ from spacegaits_ocp.transcription.multiphase import (
     MultiphaseOCP,
     PhaseSetup,
     PhaseValues,
-    point_function,
     validate_sequence,
 )
 from spacegaits_ocp.transcription.nlp import NLP, NLPResult
@@ -142,13 +143,17 @@ class QuadrupedGaitSettings:
     clearance : bool
         Airborne feet stay above the terrain.
     intervals : int or dict
-        Mesh intervals per phase (a dict maps phase names to counts).
+        Mesh intervals per phase (a dict maps phase names to counts, default 8).
     scheme, degree : str, int
-        Collocation scheme and degree.
+        Collocation scheme and degree.  Default Radau, degree 4 with 8 intervals:
+        on the Earth bound (fixed design) re-integrating each phase with the
+        optimal torques differs from the collocated states by 1.1e-5 at most
+        (Radau 3 with 10 intervals: 1.4e-4; with 12: 6.5e-5).
     duration_bounds : tuple of float
         (min, max) duration of every phase [s].
     ipopt : dict
-        Extra IPOPT options.
+        Extra IPOPT options (override the defaults: ``max_iter`` 1000; for a
+        passive problem ``bound_relax_factor`` 0).
     """
 
     phases: str | tuple[str, ...] = "bound"
@@ -168,9 +173,9 @@ class QuadrupedGaitSettings:
     torque_max: float = 30.0
     escape_limit: bool = False
     clearance: bool = True
-    intervals: int | dict = 10
+    intervals: int | dict = 8
     scheme: str = "radau"
-    degree: int = 3
+    degree: int = 4
     duration_bounds: tuple[float, float] = (0.005, 2.0)
     ipopt: dict = field(default_factory=dict)
 
@@ -294,12 +299,12 @@ def _sym(fn: ca.Function):
 
 
 def _com_function(ph) -> ca.Function:
-    """``com_state(x, p) -> (com (2,), com_velocity (2,))`` of a phase (SX, point options)."""
+    """``com_state(x, p) -> (com (2,), com_velocity (2,))`` of a phase (SX)."""
     x, p = ca.SX.sym("x", ph.nx), ca.SX.sym("p", ph.np)
     out = ph.outputs(x=x, xdot=ca.SX.zeros(ph.nx), u=ca.SX.zeros(ph.nu), p=p)
     fn = ca.Function(f"{ph.name}_com_state", [x, p], [out["com"], out["com_velocity"]], ["x", "p"],
                      ["com", "com_velocity"])
-    return point_function(fn)
+    return fn
 
 
 class QuadrupedGaitOCP:
@@ -319,6 +324,7 @@ class QuadrupedGaitOCP:
     def __init__(self, settings: QuadrupedGaitSettings | None = None, params: SagittalParameters | None = None,
                  model: VirtualLegModel | None = None, source: str = "command line"):
         self.settings = settings or QuadrupedGaitSettings()
+        self.source = source
         self.settings.validate(source)
         self.model = model or sagittal_model()
         self.sequence = self.settings.sequence(self.model, source)
@@ -331,6 +337,7 @@ class QuadrupedGaitOCP:
                             for j, a in enumerate(self.sequence)]
         self.names = list(SagittalParameters.field_names())
         self.nlp = NLP()
+        self._solver_built = False
         t0 = time.perf_counter()
         self._build()
         self.build_time = time.perf_counter() - t0
@@ -338,9 +345,9 @@ class QuadrupedGaitOCP:
     # ------------------------------------------------------------------ sizes
     def intervals(self, name: str) -> int:
         iv = self.settings.intervals
-        n = int(iv.get(name, 10)) if isinstance(iv, dict) else int(iv)
+        n = int(iv.get(name, 8)) if isinstance(iv, dict) else int(iv)
         if n < 1:
-            raise InputError("command line", "intervals", n, ">= 1")
+            raise InputError(self.source, "intervals", n, ">= 1")
         return n
 
     @property
@@ -365,10 +372,11 @@ class QuadrupedGaitOCP:
             k, l0, d = ca.MX(par.k), ca.MX(par.l0_rear), ca.MX(par.d)
         self.k_sym, self.l0_sym, self.d_sym = k, l0, d
         entries = [ca.MX(v) for v in par.to_vector()]
-        entries[self._pidx("k")] = k
-        entries[self._pidx("l0_rear")] = l0
-        entries[self._pidx("l0_front")] = l0
-        entries[self._pidx("d")] = d
+        if s.design == "free":  # fixed: the parameters' own values (l0_front may differ)
+            entries[self._pidx("k")] = k
+            entries[self._pidx("l0_rear")] = l0
+            entries[self._pidx("l0_front")] = l0
+            entries[self._pidx("d")] = d
         p = ca.vertcat(*entries)
 
         self.apex_index = self._apex_index()
@@ -385,7 +393,7 @@ class QuadrupedGaitOCP:
             self._path_rows.append(rows)
             setups.append(PhaseSetup(
                 fractions=fr, duration_bounds=s.duration_bounds, duration_init=0.1,
-                x_bounds=self._state_bounds(ph), u_bounds=self._input_bounds(), path=path,
+                x_bounds=self._state_bounds(ph), u_bounds=self._input_bounds(ph), path=path,
                 scales=self._scales(ph, v_typ, tau_scale)))
         shift_params = ("foot_rear_x", "foot_front_x")
         ocp = MultiphaseOCP.build(nlp, self.phases, [t.map for t in self.transitions], self.scheme, setups, p,
@@ -423,7 +431,7 @@ class QuadrupedGaitOCP:
                 elif kind == "com_height":
                     nlp.constraint(f"{pre}.com_below_apex", self.apex_sym - gv, 0, np.inf, scale=0.01)
                 elif leg in just_lifted:
-                    h0 = point_function(ph.touchdown)(x=ocp.x_start(j), p=ocp.params[j])[f"touchdown_{leg}"]
+                    h0 = ph.touchdown(x=ocp.x_start(j), p=ocp.params[j])[f"touchdown_{leg}"]
                     nlp.constraint(f"{pre}.clearance_{leg}", gv - h0, 0, np.inf, scale=0.01)
                 else:
                     nlp.constraint(f"{pre}.clearance_{leg}", gv, 0, np.inf, scale=0.01)
@@ -433,11 +441,11 @@ class QuadrupedGaitOCP:
             ph, xe, pj = self.phases[j], ocp.x_end(j), ocp.params[j]
             pre = ocp.prefix(j)
             if tr.event == "touchdown":
-                out = point_function(ph.touchdown)(x=xe, p=pj)
+                out = ph.touchdown(x=xe, p=pj)
                 for leg in tr.legs:
                     nlp.constraint(f"{pre}.touchdown_{leg}", out[f"touchdown_{leg}"], 0, 0, scale=0.01)
             else:
-                out = point_function(ph.liftoff)(x=xe, p=pj)
+                out = ph.liftoff(x=xe, p=pj)
                 for leg in tr.legs:
                     nlp.constraint(f"{pre}.liftoff_{leg}", out[f"liftoff_{leg}"], 0, 0, scale=W)
 
@@ -511,7 +519,7 @@ class QuadrupedGaitOCP:
         if a is None:
             return flights[0] if flights else None
         if a not in flights:
-            raise InputError("command line", "apex_phase", a,
+            raise InputError(self.source, "apex_phase", a,
                              "the index of a flight phase in the sequence: " + ", ".join(map(str, flights)))
         return a
 
@@ -532,9 +540,22 @@ class QuadrupedGaitOCP:
                 ub.append(np.inf)
         return np.array(lb), np.array(ub)
 
-    def _input_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        t = 0.0 if self.settings.passive else self.settings.torque_max
-        return np.full(2, -t), np.full(2, t)
+    @property
+    def massless_legs(self) -> bool:
+        """m_l = I_l = 0: an airborne leg's angle has no inertia."""
+        return self.params.m_l == 0.0 and self.params.I_l == 0.0
+
+    def _input_bounds(self, ph) -> tuple[np.ndarray, np.ndarray]:
+        """Torque bounds of a phase.  Passive: tau = 0, except for the airborne legs
+        of a massless-leg model, whose dynamics row already reads ``0 = tau`` (fixing
+        those inputs too would leave that row with no variable, a degenerate
+        equality that made IPOPT give up fixing variables and relax their bounds)."""
+        t = np.full(2, self.settings.torque_max)
+        if self.settings.passive:
+            legs = self.model.layout.legs
+            t = np.array([self.settings.torque_max if (self.massless_legs and leg in ph.airborne_legs) else 0.0
+                          for leg in legs])
+        return -t, t
 
     def _scales(self, ph, v: float, tau_scale: float) -> GridScales:
         par = self.params
@@ -694,9 +715,10 @@ class QuadrupedGaitOCP:
         if s.design == "free":
             vals.update(k=shape.k, l0=shape.l0, d=shape.d)
         pvec = par.to_vector()
-        pvec[self._pidx("k")] = shape.k
-        pvec[self._pidx("l0_rear")] = pvec[self._pidx("l0_front")] = l0
-        pvec[self._pidx("d")] = d
+        if s.design == "free":
+            pvec[self._pidx("k")] = shape.k
+            pvec[self._pidx("l0_rear")] = pvec[self._pidx("l0_front")] = l0
+            pvec[self._pidx("d")] = d
         vals["durations"] = dur
         vals["stride_length"] = L
         phase_states = []
@@ -807,13 +829,19 @@ class QuadrupedGaitOCP:
     def build_solver(self) -> float:
         """Create the IPOPT solver (MX graph, ``expand=False``); returns its build time [s]."""
         opts = {"max_iter": 1000}
+        if self.settings.passive:
+            # A feasibility problem (constant cost): keep the bounds exact.  On the
+            # massless passive pronk IPOPT's default relaxation (1e-8) left it at
+            # Solved_To_Acceptable_Level after 12 iterations; exact bounds: Solve_Succeeded in 11.
+            opts["bound_relax_factor"] = 0.0
         opts.update(self.settings.ipopt)
         t = self.nlp.build_solver(opts, expand=False)
+        self._solver_built = True
         self.build_time += t
         return t
 
     def solve(self, w0: np.ndarray | None = None) -> QuadrupedGaitResult:
-        if self.nlp._solver is None:
+        if not self._solver_built:
             self.build_solver()
         w0 = self.guess() if w0 is None else w0
         res = self.nlp.solve(w0)
