@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from spacegaits_ocp.models.biped import RELABEL, BipedModel, BipedParameters
+from spacegaits_ocp.models.biped import BipedModel, BipedParameters
 from spacegaits_ocp.transcription.collocation import CollocationScheme
 
 
@@ -206,8 +206,7 @@ class Solution:
     @property
     def x_plus(self) -> np.ndarray:
         """Relabelled post-impact state from the solved extended velocity (10,)."""
-        q = self.X[:5, -1]
-        return np.r_[RELABEL @ q, RELABEL @ self.dqe_plus[:5]]
+        return np.array(self.model.impact_post(self.X[:, -1], self.dqe_plus)[0]).ravel()
 
     @property
     def lifted_foot_velocity(self) -> np.ndarray:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import os
 import sys
-import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
@@ -110,6 +109,47 @@ def extract(ocp: BipedGaitOCP, res: NLPResult, info: SolverInfo) -> Solution:
 _WORKER: dict = {}
 
 
+@dataclass
+class MultistartResult:
+    """The best of several solves of one mesh.
+
+    Attributes
+    ----------
+    ocp : BipedGaitOCP
+        The NLP they solved (built in this process).
+    best : NLPResult
+        The lowest-objective IPOPT success (or, when none succeeded, the least infeasible).
+    best_index : int
+        Which guess it came from.
+    results : list of NLPResult
+        Every start, in guess order.
+    build_time : float
+        NLP and solver construction in this process [s].
+    """
+
+    ocp: BipedGaitOCP
+    best: NLPResult
+    best_index: int
+    results: list
+    build_time: float
+
+    @property
+    def iterations(self) -> int:
+        return sum(r.iterations for r in self.results)
+
+    @property
+    def wall_time(self) -> float:
+        return sum(r.wall_time for r in self.results)
+
+    @property
+    def time_function_eval(self) -> float:
+        return sum(r.time_function_eval for r in self.results)
+
+    def log(self) -> list[dict]:
+        return [{"start": i, "status": r.status, "success": r.success, "objective": r.f,
+                 "iterations": r.iterations, "wall_time_s": r.wall_time} for i, r in enumerate(self.results)]
+
+
 def _build_solvers(problem: Problem, ocp: BipedGaitOCP) -> float:
     """A cold-start solver and a warm-start one (small initial barrier) of the same NLP."""
     expand = problem["solver"]["expand"]
@@ -118,16 +158,16 @@ def _build_solvers(problem: Problem, ocp: BipedGaitOCP) -> float:
 
 
 def _worker_init(problem: Problem, fractions: np.ndarray, cost: str | None) -> None:
-    model = build_biped()
-    ocp = BipedGaitOCP(problem, model, fractions, cost=cost)
-    _WORKER.update(ocp=ocp, build=_build_solvers(problem, ocp))
+    ocp = BipedGaitOCP(problem, build_biped(), fractions, cost=cost)
+    _build_solvers(problem, ocp)
+    _WORKER["ocp"] = ocp
 
 
-def _worker_solve(job: tuple[np.ndarray, str]):
+def _worker_solve(job: tuple[np.ndarray, str]) -> NLPResult:
     w0, solver = job
     res = _WORKER["ocp"].nlp.solve(w0, solver=solver)
-    return res.w, res.status, res.success, res.iterations, res.wall_time, res.time_function_eval, \
-        res.f, res.max_violation
+    res.blocks = {}  # the caller's NLP has the same blocks; MX symbols stay in their process
+    return res
 
 
 def _guesses(ocp: BipedGaitOCP, starts: int, seed: int, warm: Solution | None,
@@ -150,43 +190,31 @@ def _guesses(ocp: BipedGaitOCP, starts: int, seed: int, warm: Solution | None,
 
 def multistart(problem: Problem, model: BipedModel, fractions: np.ndarray, starts: int, workers: int,
                seed: int, warm: Solution | None = None, cost: str | None = None, progress=None,
-               also_from: list[Solution] = ()) -> tuple[BipedGaitOCP, NLPResult, list[dict], float]:
-    """Solve the first mesh from several guesses; returns (ocp, best result, per-start log, build s)."""
+               also_from: list[Solution] = ()) -> MultistartResult:
+    """Solve the first mesh from several guesses (in ``workers`` processes when > 1)."""
     ocp = BipedGaitOCP(problem, model, fractions, cost=cost)
     build = _build_solvers(problem, ocp)
     guesses = _guesses(ocp, starts, seed, warm, list(also_from))
     results: list[NLPResult] = []
-    log = []
+
+    def report(res: NLPResult) -> None:
+        res.blocks = ocp.nlp.blocks
+        results.append(res)
+        _log(progress, f"  start {len(results)}/{len(guesses)}: {res.status}, objective {res.f:.6g}, "
+             f"{res.iterations} iterations, {res.wall_time:.1f} s")
+
     if workers > 1 and len(guesses) > 1:
         with ProcessPoolExecutor(max_workers=min(workers, len(guesses)), initializer=_worker_init,
                                  initargs=(problem, fractions, cost)) as pool:
-            for i, out in enumerate(pool.map(_worker_solve, guesses)):
-                w, status, ok, it, wall, tf, f, viol = out
-                results.append(NLPResult(w=w, lam_w=np.zeros(0), lam_g=np.zeros(0), g=np.zeros(0), f=f,
-                                         status=status, success=ok, iterations=it, wall_time=wall,
-                                         time_function_eval=tf, max_violation=viol,
-                                         blocks=ocp.nlp.blocks))
-                _log(progress, f"  start {i + 1}/{len(guesses)}: {status}, objective {f:.6g}, "
-                     f"{it} iterations, {wall:.1f} s")
+            for res in pool.map(_worker_solve, guesses):
+                report(res)
     else:
-        for i, (w0, solver) in enumerate(guesses):
-            res = ocp.nlp.solve(w0, solver=solver)
-            results.append(res)
-            _log(progress, f"  start {i + 1}/{len(guesses)}: {res.status}, objective {res.f:.6g}, "
-                 f"{res.iterations} iterations, {res.wall_time:.1f} s")
-    for i, r in enumerate(results):
-        log.append({"start": i, "status": r.status, "success": r.success, "objective": r.f,
-                    "iterations": r.iterations, "wall_time_s": r.wall_time})
+        for w0, solver in guesses:
+            report(ocp.nlp.solve(w0, solver=solver))
     ok = [i for i, r in enumerate(results) if r.success]
     best = min(ok, key=lambda i: results[i].f) if ok else min(
         range(len(results)), key=lambda i: (results[i].max_violation, results[i].f))
-    results[best].blocks = ocp.nlp.blocks
-    best_res = results[best]
-    best_res.start_index = best  # type: ignore[attr-defined]
-    best_res.total_iterations = sum(r.iterations for r in results)  # type: ignore[attr-defined]
-    best_res.total_wall = sum(r.wall_time for r in results)  # type: ignore[attr-defined]
-    best_res.total_fun = sum(r.time_function_eval for r in results)  # type: ignore[attr-defined]
-    return ocp, best_res, log, build
+    return MultistartResult(ocp=ocp, best=results[best], best_index=best, results=results, build_time=build)
 
 
 # ------------------------------------------------------------------ the solve
@@ -199,12 +227,14 @@ class _Tally:
     fun: float = 0.0
     iterations: int = 0
 
-    def add(self, res: NLPResult, build: float = 0.0) -> None:
-        """Count one solve (a multistart result counts all its starts)."""
+    def add(self, res: "NLPResult | MultistartResult", build: float = 0.0) -> None:
+        """Count one solve, or every start of a multistart (and its build time)."""
+        if isinstance(res, MultistartResult):
+            build += res.build_time
         self.build += build
-        self.wall += getattr(res, "total_wall", res.wall_time)
-        self.fun += getattr(res, "total_fun", res.time_function_eval)
-        self.iterations += getattr(res, "total_iterations", res.iterations)
+        self.wall += res.wall_time
+        self.fun += res.time_function_eval
+        self.iterations += res.iterations
 
 
 def solve_problem(problem: Problem, starts: int | None = None, workers: int | None = None,
@@ -245,22 +275,24 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int | No
         # run the multistart on J3 (or J1) and start J2 from its best optimum.
         pre = "J3" if s["warm_start"] in ("auto", "J3") else "J1"
         _log(progress, f"{problem.name}: warm start, solving {pre} first ({starts} start(s))")
-        ocp0, res0, _, b0 = multistart(problem, model, fractions, starts, workers, seed, cost=pre,
-                                       progress=progress, also_from=also_from)
-        tally.add(res0, b0)
+        ms0 = multistart(problem, model, fractions, starts, workers, seed, cost=pre, progress=progress,
+                         also_from=also_from)
+        tally.add(ms0)
+        res0 = ms0.best
         history.append({"mesh": N0, "cost": pre, "status": res0.status, "iterations": res0.iterations,
                         "objective": res0.f, "role": "warm start"})
-        warm = extract(ocp0, res0, SolverInfo(res0.status, res0.success, res0.iterations,
+        warm = extract(ms0.ocp, res0, SolverInfo(res0.status, res0.success, res0.iterations,
                                               res0.wall_time, res0.time_function_eval))
         starts = 1
 
     _log(progress, f"{problem.name}: {problem.cost}, k {problem['stiffness']['mode']}, "
          f"{starts} start(s) on {N0} intervals")
-    ocp, res, start_log, b = multistart(problem, model, fractions, starts, workers, seed, warm=warm,
-                                        progress=progress, also_from=also_from)
-    tally.add(res, b)
+    ms = multistart(problem, model, fractions, starts, workers, seed, warm=warm, progress=progress,
+                    also_from=also_from)
+    tally.add(ms)
+    ocp, res = ms.ocp, ms.best
     meshes = [N0]
-    start_index = res.start_index
+    start_index = ms.best_index
 
     def info():
         return SolverInfo(res.status, res.success, tally.iterations, tally.wall, tally.fun, tally.build,
@@ -297,7 +329,7 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int | No
         reasons.append("failed checks: " + ", ".join(
             f"{n} ({report.checks[n].value:.3g} > {report.checks[n].tolerance:.3g})" for n in failed))
     return SolveReport(problem=problem, solution=sol, checks=report, success=not reasons,
-                       reason="; ".join(reasons), history=history, starts=start_log)
+                       reason="; ".join(reasons), history=history, starts=ms.log())
 
 
 def _history_entry(sol: Solution, res: NLPResult, report: CheckReport) -> dict:
@@ -320,8 +352,3 @@ def _describe(sol: Solution, res: NLPResult, report: CheckReport) -> str:
             f"dense violation {report.interval_violation.max():.2e}, "
             + ("checks passed" if report.passed else "failed: " + ", ".join(report.failed())))
 
-
-def timed(fn, *args, **kwargs):
-    t0 = time.perf_counter()
-    out = fn(*args, **kwargs)
-    return out, time.perf_counter() - t0

@@ -188,7 +188,7 @@ def test_bound_touchdown_and_liftoff_conditions():
     """Touchdown: the landing foot is on the ground, l0 from the hip; lift-off: the axial
     force k (l0 - l) - c ldot, recomputed from the geometry, is zero."""
     ocp, res = solved("bound_fixed")
-    vals, n = res.phases, len(res.phases)
+    vals = res.phases
     for j, tr in enumerate(ocp.transitions):
         ph, v = ocp.phases[j], vals[j]
         xe = v.X[:, -1]

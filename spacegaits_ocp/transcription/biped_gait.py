@@ -31,7 +31,7 @@ import casadi as ca
 import numpy as np
 
 from spacegaits_ocp.costs import CostExpressions, build_costs, energy_integrand
-from spacegaits_ocp.models.biped import BipedModel, BipedParameters
+from spacegaits_ocp.models.biped import RELABEL, BipedModel, BipedParameters
 from spacegaits_ocp.problem import Problem
 from spacegaits_ocp.transcription.collocation import CollocationScheme, GridScales, PhaseGrid
 from spacegaits_ocp.transcription.nlp import NLP, NLPResult
@@ -222,7 +222,6 @@ class BipedGaitOCP:
         L = shape.speed * T
         alpha = float(np.arcsin(min(0.95, L / (2 * l0))))
         times = self.grid.times(T)
-        vals = {}
 
         def state(t):
             s = np.asarray(t) / T
@@ -239,40 +238,36 @@ class BipedGaitOCP:
                             2 * alpha / T + 0 * s])
             return np.vstack([q, dq])
 
-        Xmesh = state(times["mesh"])
-        Xc = state(times["collocation"])
         N = self.grid.N
         U = np.zeros((4, N))
         U[2, :] = par.total_mass * par.gravity - shape.stiffness * (-shape.stance_compression)
         U = np.clip(U, -self.problem["actuators"]["force_max"], self.problem["actuators"]["force_max"])
+        Xmesh = state(times["mesh"])
         p = par.vector(shape.stiffness)
+        x_plus, impulse, lifted = (np.array(v).ravel() for v in self.model.impact(Xmesh[:, -1], p))
+        dqe_plus = np.r_[np.linalg.solve(RELABEL, x_plus[5:]), lifted]
+        return self._vector(T, shape.stiffness, Xmesh, state(times["collocation"]), U, impulse, dqe_plus)
+
+    def _vector(self, T: float, k: float, Xmesh: np.ndarray, Xc: np.ndarray, U: np.ndarray,
+                impulse: np.ndarray, dqe_plus: np.ndarray) -> np.ndarray:
+        """Decision vector of a trajectory on this mesh: the derivatives at the interval ends
+        (A0, A1) from the explicit dynamics, the J2 slacks from the powers."""
+        N = self.grid.N
+        p = self.params.vector(k)
+        P = np.tile(p[:, None], N)
         ode = self.model.stance.ode
-        A0 = np.array(ode.map(N)(Xmesh[:, :N], U, np.tile(p[:, None], N)))
-        vals["T"] = T
+        vals = {"T": T, f"{PHASE}.Xc": Xc, f"{PHASE}.U": U, "impact.impulse": impulse,
+                "impact.dqe_plus": dqe_plus,
+                f"{PHASE}.X": Xmesh[:, :1] if self.scheme.end_is_collocated else Xmesh,
+                f"{PHASE}.A0": np.array(ode.map(N)(Xmesh[:, :N], U, P))}
         if self.k_free:
-            vals["k"] = shape.stiffness
-        vals[f"{PHASE}.X"] = Xmesh[:, :1] if self.scheme.end_is_collocated else Xmesh
-        vals[f"{PHASE}.Xc"] = Xc
-        vals[f"{PHASE}.U"] = U
-        vals[f"{PHASE}.A0"] = A0
+            vals["k"] = k
         if not self.scheme.end_is_collocated:
-            vals[f"{PHASE}.A1"] = np.array(ode.map(N)(Xmesh[:, 1:], U, np.tile(p[:, None], N)))
-        xT = Xmesh[:, -1]
-        _, impulse, lifted = self.model.impact(xT, p)
-        vals["impact.impulse"] = np.array(impulse).ravel()
-        vals["impact.dqe_plus"] = self._extended_velocity(xT, p)
-        self._fill_slacks(vals, Xc, U, p)
+            vals[f"{PHASE}.A1"] = np.array(ode.map(N)(Xmesh[:, 1:], U, P))
+        self._fill_slacks(vals, Xc, U)
         return self.nlp.vector(vals)
 
-    def _extended_velocity(self, xT, p) -> np.ndarray:
-        x_plus, _, lifted = self.model.impact(xT, p)
-        dq_plus_relabelled = np.array(x_plus).ravel()[5:]
-        from spacegaits_ocp.models.biped import RELABEL
-
-        dq_plus = np.linalg.solve(RELABEL, dq_plus_relabelled)
-        return np.r_[dq_plus, np.array(lifted).ravel()]
-
-    def _fill_slacks(self, vals, Xc, U, p) -> None:
+    def _fill_slacks(self, vals, Xc, U) -> None:
         name = f"{PHASE}.power_pos"
         if name not in self.nlp.blocks:
             return
@@ -288,27 +283,8 @@ class BipedGaitOCP:
         inputs sampled piecewise constant."""
         T = sol.step_time
         times = self.grid.times(T)
-        N = self.grid.N
         mids = 0.5 * (times["mesh"][:-1] + times["mesh"][1:])
-        vals = {"T": T}
-        if self.k_free:
-            st = self.problem["stiffness"]
-            vals["k"] = float(np.clip(sol.stiffness, st["min"], st["max"]))
-            k = vals["k"]
-        else:
-            k = self.problem["stiffness"]["value"]
-        p = self.params.vector(k)
-        Xmesh = sol.sample_states(times["mesh"])
-        Xc = sol.sample_states(times["collocation"])
-        U = sol.sample_inputs(mids)
-        ode = self.model.stance.ode
-        vals[f"{PHASE}.X"] = Xmesh[:, :1] if self.scheme.end_is_collocated else Xmesh
-        vals[f"{PHASE}.Xc"] = Xc
-        vals[f"{PHASE}.U"] = U
-        vals[f"{PHASE}.A0"] = np.array(ode.map(N)(Xmesh[:, :N], U, np.tile(p[:, None], N)))
-        if not self.scheme.end_is_collocated:
-            vals[f"{PHASE}.A1"] = np.array(ode.map(N)(Xmesh[:, 1:], U, np.tile(p[:, None], N)))
-        vals["impact.impulse"] = sol.impulse
-        vals["impact.dqe_plus"] = sol.dqe_plus
-        self._fill_slacks(vals, Xc, U, p)
-        return self.nlp.vector(vals)
+        st = self.problem["stiffness"]
+        k = float(np.clip(sol.stiffness, st["min"], st["max"])) if self.k_free else st["value"]
+        return self._vector(T, k, sol.sample_states(times["mesh"]), sol.sample_states(times["collocation"]),
+                            sol.sample_inputs(mids), sol.impulse, sol.dqe_plus)
