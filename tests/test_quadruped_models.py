@@ -131,15 +131,8 @@ def seed_terms(body, th, vel, thd, legs, m, inertia, k, c, d, g, phi):
     so no sign is corrected.
     """
     terms = [(0, -m * g * np.sin(phi)), (1, -m * g * np.cos(phi))]
-    axis = np.array([np.cos(th), np.sin(th)])
     for side, (foot, l0, tau) in legs.items():
-        s = -1 if side == "r" else 1
-        hip = body + s * d * axis
-        hip_dot = vel + s * d * thd * np.array([-np.sin(th), np.cos(th)])
-        diff = foot - hip
-        l = np.hypot(*diff)
-        gam = np.arctan2(diff[0], -diff[1])
-        e = diff / l
+        l, gam, e, hip_dot = seed_leg(side, foot, body, th, vel, thd, d)
         ldot = -hip_dot @ e
         sg, cg = np.sin(gam), np.cos(gam)
         # eq. (4): - k (l0 - l) sin g + c ldot sin g - tau cos g / l
@@ -157,6 +150,17 @@ def seed_terms(body, th, vel, thd, legs, m, inertia, k, c, d, g, phi):
     return terms
 
 
+def seed_leg(side, foot, body, th, vel, thd, d):
+    """Geometry of one seed VLeg with its foot pinned: length l, angle gamma from the
+    downward vertical, unit vector e hip -> foot, hip velocity."""
+    s = -1 if side == "r" else 1
+    hip = body + s * d * np.array([np.cos(th), np.sin(th)])
+    hip_dot = vel + s * d * thd * np.array([-np.sin(th), np.cos(th)])
+    diff = foot - hip
+    l = np.hypot(*diff)
+    return l, np.arctan2(diff[0], -diff[1]), diff / l, hip_dot
+
+
 def seed_accelerations(terms, m, inertia, signs=None):
     acc = np.zeros(3)
     for i, (eq, val) in enumerate(terms):
@@ -168,15 +172,9 @@ def seed_power_mismatch(acc, body, th, vel, thd, legs, m, inertia, k, c, d, g, p
     """dE/dt of the seed's massless system minus (-c ldot^2 + tau (gamma_dot - theta_dot))."""
     dE = m * vel @ acc[:2] + inertia * thd * acc[2] + m * g * (np.sin(phi) * vel[0] + np.cos(phi) * vel[1])
     power = 0.0
-    axis = np.array([np.cos(th), np.sin(th)])
     for side, (foot, l0, tau) in legs.items():
-        s = -1 if side == "r" else 1
-        hip = body + s * d * axis
-        hip_dot = vel + s * d * thd * np.array([-np.sin(th), np.cos(th)])
-        diff = foot - hip
-        l = np.hypot(*diff)
-        gam = np.arctan2(diff[0], -diff[1])
-        e, n = diff / l, np.array([np.cos(gam), np.sin(gam)])
+        l, gam, e, hip_dot = seed_leg(side, foot, body, th, vel, thd, d)
+        n = np.array([np.cos(gam), np.sin(gam)])
         ldot, gdot = -hip_dot @ e, -(hip_dot @ n) / l
         dE -= k * (l0 - l) * ldot
         power += -c * ldot**2 + tau * (gdot - thd)

@@ -21,6 +21,7 @@ from spacegaits_ocp.analysis.hildebrand import (
     read_motion_csv,
     tile_periodic,
 )
+from spacegaits_ocp.commands.arguments import int_at_least
 from spacegaits_ocp.errors import InputError
 
 
@@ -32,18 +33,6 @@ def _tolerance(text: str) -> float:
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(
             f"--tolerance = {text!r} is not allowed: a positive number of metres"
-        )
-    return value
-
-
-def _repeats(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 2:
-        raise argparse.ArgumentTypeError(
-            f"--periodic = {text!r} is not allowed: an integer number of periods >= 2"
         )
     return value
 
@@ -75,7 +64,7 @@ def register(subparsers) -> None:
         help="write footfall.png and hildebrand.png into DIR",
     )
     parser.add_argument(
-        "--periodic", type=_repeats, default=None, metavar="N",
+        "--periodic", type=int_at_least("--periodic", 2, "an integer number of periods"), default=None, metavar="N",
         help="the file holds one period of a periodic gait (last row = copy of the first): "
         "classify it repeated N times",
     )

@@ -12,41 +12,16 @@ import os
 from pathlib import Path
 
 from spacegaits_ocp import problem as problem_file
-
-
-def positive_int(name: str):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            value = 0
-        if value < 1:
-            raise argparse.ArgumentTypeError(f"{name} = {text!r} is not allowed: an integer >= 1")
-        return value
-
-    return parse
-
-
-def nonnegative_int(name: str):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            value = -1
-        if value < 0:
-            raise argparse.ArgumentTypeError(f"{name} = {text!r} is not allowed: an integer >= 0")
-        return value
-
-    return parse
+from spacegaits_ocp.commands.arguments import int_at_least
 
 
 def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
     """--starts, --workers, --seed, --no-plots (shared by solve, compare, sweep)."""
-    parser.add_argument("--starts", type=positive_int("--starts"), default=None,
+    parser.add_argument("--starts", type=int_at_least("--starts", 1), default=None,
                         help="multistart: number of initial guesses (default: the file's solver.starts)")
-    parser.add_argument("--workers", type=positive_int("--workers"), default=None,
+    parser.add_argument("--workers", type=int_at_least("--workers", 1), default=None,
                         help="processes for the multistart (default: one per start, at most the CPU count)")
-    parser.add_argument("--seed", type=nonnegative_int("--seed"), default=None,
+    parser.add_argument("--seed", type=int_at_least("--seed", 0), default=None,
                         help="seed of the random initial guesses (default: the file's solver.seed)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
 
