@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +14,25 @@ from spacegaits_ocp.analysis.gait_metrics import biped_metrics
 from spacegaits_ocp.analysis.hildebrand import classify
 from spacegaits_ocp.solution import Solution
 from spacegaits_ocp.solve import SolveReport
+
+@dataclass
+class SolveOutcome:
+    """What ``spacegaits solve`` reports for one problem, whatever its model.
+
+    Attributes
+    ----------
+    success : bool
+        The solver succeeded and every physical check passed (exit code 0, else 1).
+    summary : dict
+        The content of the ``summary.json`` written.
+    line : str
+        One line for the terminal: verdict, costs, design, where the results are.
+    """
+
+    success: bool
+    summary: dict
+    line: str
+
 
 #: Columns of trajectory.csv, in order, with units (the README's table).
 TRAJECTORY_COLUMNS = [
@@ -156,3 +176,17 @@ def write_results(report: SolveReport, out_dir: Path, plots: bool = True) -> dic
     summary["files"] = files
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
+
+
+def solve_and_write(prob, out: Path, starts=None, workers=None, seed=None, plots: bool = True,
+                    progress=None) -> SolveOutcome:
+    """The biped free-collocation back end of ``spacegaits solve``: solve, write, summarise."""
+    from spacegaits_ocp.solve import solve_problem
+
+    report = solve_problem(prob, starts=starts, workers=workers, seed=seed, progress=progress)
+    summary = write_results(report, out, plots=plots)
+    costs = ", ".join(f"{k} = {v:.6g}" for k, v in summary["costs"].items())
+    verdict = "success" if report.success else f"FAILED ({report.reason})"
+    line = (f"{prob.name}: {verdict}; {costs}; k = {summary['design']['k']:.1f} N/m; "
+            f"{summary['transcription']['intervals']} intervals; results in {out}/")
+    return SolveOutcome(report.success, summary, line)

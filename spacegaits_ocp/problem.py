@@ -17,6 +17,7 @@ from pathlib import Path
 from spacegaits_ocp.errors import InputError
 
 MODELS = ("biped",)
+TRANSCRIPTIONS = ("collocation", "hzd")
 COSTS = ("J1", "J2", "J3")
 INF = math.inf
 
@@ -110,10 +111,14 @@ SCHEMA: dict[str, dict[str, Key]] = {
                          lo_open=True),
     },
     "transcription": {
-        "method": Key(str, "collocation", doc="transcription", choices=("collocation",)),
+        "method": Key(str, "collocation", doc="transcription: free direct collocation, or hybrid zero "
+                      "dynamics (Bezier virtual constraints in theta)", choices=TRANSCRIPTIONS),
         "scheme": Key(str, "radau", doc="collocation points", choices=("radau", "legendre")),
         "degree": Key(int, 3, doc="collocation degree", lo=1, hi=5),
         "intervals": Key(int, 30, doc="initial number of mesh intervals N", lo=2, hi=2000),
+        "bezier_degree": Key(int, 4, doc="hzd: degree M of the Bezier virtual constraints", lo=2, hi=10),
+        "stability_margin": Key(float, 0.05, doc="hzd: delta_zero^2 is kept within "
+                                "[margin, 1 - margin]", lo=0.0, hi=0.5),
     },
     "checks": {
         "state_tolerance": Key(float, 1e-4, "rad, m, rad/s, m/s", "max state error of the "

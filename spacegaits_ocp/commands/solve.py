@@ -8,11 +8,37 @@ results are still written, with ``"success": false`` and the reason).
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 from pathlib import Path
 
 from spacegaits_ocp import problem as problem_file
 from spacegaits_ocp.commands.arguments import int_at_least
+
+
+#: The module and function that solve and write a problem, by (model family, transcription
+#: method); each returns a :class:`~spacegaits_ocp.outputs.SolveOutcome`.  The family is the
+#: model name up to its first underscore (``quadruped_sagittal`` -> ``quadruped``).
+BACKENDS = {
+    ("biped", "collocation"): "spacegaits_ocp.outputs:solve_and_write",
+    ("biped", "hzd"): "spacegaits_ocp.solve_hzd:solve_and_write",
+    ("quadruped", "collocation"): "spacegaits_ocp.solve_quadruped:solve_and_write",
+}
+
+
+def backend(prob):
+    """The ``solve_and_write`` function for a problem."""
+    family = prob.model.split("_")[0]
+    method = prob["transcription"]["method"]
+    target = BACKENDS.get((family, method))
+    if target is None:
+        from spacegaits_ocp.errors import InputError
+
+        raise InputError(str(prob.path or "<problem>"), "transcription.method", method,
+                         "for model " + repr(prob.model) + ": one of "
+                         + ", ".join(repr(m) for f, m in BACKENDS if f == family))
+    module, _, name = target.partition(":")
+    return getattr(importlib.import_module(module), name)
 
 
 def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
@@ -39,15 +65,11 @@ def register(subparsers) -> None:
 def run(args) -> int:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     prob = problem_file.load(args.problem)
-    from spacegaits_ocp.outputs import write_results
-    from spacegaits_ocp.solve import default_progress, solve_problem
+    solve_and_write = backend(prob)
+    from spacegaits_ocp.solve import default_progress
 
     out = Path(args.out) if args.out else Path("results") / prob.name
-    report = solve_problem(prob, starts=args.starts, workers=args.workers, seed=args.seed,
-                           progress=default_progress)
-    summary = write_results(report, out, plots=not args.no_plots)
-    costs = ", ".join(f"{k} = {v:.6g}" for k, v in summary["costs"].items())
-    verdict = "success" if report.success else f"FAILED ({report.reason})"
-    print(f"{prob.name}: {verdict}; {costs}; k = {summary['design']['k']:.1f} N/m; "
-          f"{summary['transcription']['intervals']} intervals; results in {out}/")
-    return 0 if report.success else 1
+    outcome = solve_and_write(prob, out, starts=args.starts, workers=args.workers, seed=args.seed,
+                              plots=not args.no_plots, progress=default_progress)
+    print(outcome.line)
+    return 0 if outcome.success else 1
