@@ -114,6 +114,8 @@ class BipedGaitOCP:
             k = ca.MX(st["value"])
         p = ca.vertcat(ca.DM(par.vector(0.0)[:-1]), k)
         self.T_sym, self.k_sym, self.p_sym = T, k, p
+        # Every parameter but a free k is a constant, folded into the interval Function.
+        p_constant = par.vector(np.nan if self.k_free else st["value"])
 
         defl = gait["leg_deflection_max"]
         x_lb = np.array([-np.pi, -np.pi, -defl, -defl, -np.pi / 2] + [-np.inf] * 5)
@@ -129,7 +131,8 @@ class BipedGaitOCP:
                                    x=np.ones(10),
                                    xdot=np.r_[np.ones(5), np.full(5, 10.0)],
                                    u=np.array([TORQUE_SCALE, TORQUE_SCALE, weight, weight]),
-                                   residual=np.r_[np.ones(5), np.full(5, weight)]))
+                                   residual=np.r_[np.ones(5), np.full(5, weight)]),
+                               p_constant=p_constant)
         self.grid = grid
 
         # Path constraints at every collocation point and interval end (rows of _path_function).

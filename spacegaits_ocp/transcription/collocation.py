@@ -130,6 +130,16 @@ class CollocationScheme:
         return self.scheme == "radau"
 
 
+def free_parameters(n: int, p_constant: np.ndarray | None) -> list[int]:
+    """Indices of the parameter entries that are not constants (NaN in ``p_constant``)."""
+    if p_constant is None:
+        return list(range(n))
+    p_constant = np.asarray(p_constant, dtype=float)
+    if p_constant.shape != (n,):
+        raise ValueError(f"p_constant must have shape ({n},), got {p_constant.shape}")
+    return [i for i in range(n) if np.isnan(p_constant[i])]
+
+
 @dataclass(frozen=True)
 class GridScales:
     """Typical magnitudes (IPOPT scaling) of one phase's quantities, in their units.
@@ -187,16 +197,22 @@ class PhaseGrid:
 
     @staticmethod
     def interval_function(phase: Phase, scheme: CollocationScheme, path: ca.Function | None,
-                          integrand: ca.Function | None) -> ca.Function:
+                          integrand: ca.Function | None,
+                          p_constant: np.ndarray | None = None) -> ca.Function:
         """SX Function of one interval.
 
         Inputs: ``x0`` (nx,) start state, ``xc`` (nx d,) collocation states (column-major
         (nx, d)), ``u`` (nu,), ``a0`` (nx,) start derivative, ``x1`` (nx,) end state and
         ``a1`` (nx,) end derivative (Legendre only; ignored for Radau), ``h`` interval
-        length [s], ``p`` (np,).
+        length [s], ``p`` (n_free,) the entries of the parameter vector that are not in
+        ``p_constant`` (all np of them when it is None).
         Outputs: ``dynamics`` (nx d,), ``start`` (nx,), ``end`` (nx,) residuals (``end`` and
         ``continuity`` (nx,) are zero for Radau), ``path`` (ng (d + 1 [+ 1]),),
         ``integrand`` (nl d,).
+
+        ``p_constant`` (np,) holds the values of constant parameters (NaN where the entry
+        is free): they are folded into the expressions, which shrinks the derivatives
+        (biped, Radau 5: Hessian of one interval 123k -> 74k SX instructions).
         """
         nx, nu, np_, d = phase.nx, phase.nu, phase.np, scheme.degree
         x0 = ca.SX.sym("x0", nx)
@@ -206,7 +222,13 @@ class PhaseGrid:
         x1 = ca.SX.sym("x1", nx)
         a1 = ca.SX.sym("a1", nx)
         h = ca.SX.sym("h")
-        p = ca.SX.sym("p", np_)
+        free = free_parameters(np_, p_constant)
+        p_in = ca.SX.sym("p", len(free))
+        entries = [ca.SX(float(p_constant[i])) for i in range(np_)] if p_constant is not None else \
+            [None] * np_
+        for j, i in enumerate(free):
+            entries[i] = p_in[j]
+        p = ca.vertcat(*entries) if np_ else ca.SX.zeros(0)
         Xc = ca.reshape(xc, nx, d)
         Xk = ca.horzcat(x0, Xc)
         Xdot = Xk @ ca.DM(scheme.C[:, 1:]) / h
@@ -224,7 +246,7 @@ class PhaseGrid:
               if integrand is not None else ca.SX.zeros(0))
         return ca.Function(
             f"{phase.name}_interval",
-            [x0, xc, u, a0, x1, a1, h, p],
+            [x0, xc, u, a0, x1, a1, h, p_in],
             [dyn, start, end, continuity, pv, iv],
             ["x0", "xc", "u", "a0", "x1", "a1", "h", "p"],
             ["dynamics", "start", "end", "continuity", "path", "integrand"],
@@ -246,6 +268,7 @@ class PhaseGrid:
         integrand: ca.Function | None = None,
         prefix: str | None = None,
         scales: "GridScales | None" = None,
+        p_constant: np.ndarray | None = None,
     ) -> "PhaseGrid":
         """Declare the phase's variables and its collocation constraints.
 
@@ -274,6 +297,10 @@ class PhaseGrid:
         scales : GridScales, optional
             Typical magnitudes of states, derivatives, inputs and residual rows (IPOPT
             scaling); default 1.
+        p_constant : numpy.ndarray, optional
+            (np,) values of the entries of ``p`` that are constants, NaN where the entry
+            depends on decision variables; the constants are folded into the interval
+            Function (they must equal the corresponding entries of ``p``).
         """
         prefix = prefix or phase.name
         sc = scales or GridScales.unit(phase)
@@ -299,11 +326,12 @@ class PhaseGrid:
             X = Xm
         h = T * ca.DM(fractions).T  # (1, N)
 
-        F = cls.interval_function(phase, scheme, path, integrand)
+        F = cls.interval_function(phase, scheme, path, integrand, p_constant)
         Fmap = F.map(f"{phase.name}_intervals", "serial", N, [7], [])
+        p_free = p[free_parameters(phase.np, p_constant)] if phase.np else p
         dyn, start, end, cont, pv, iv = Fmap(
             X[:, :N], ca.reshape(Xc, nx * d, N), U, A0, X[:, 1:], A1 if A1 is not None else ca.MX.zeros(nx, N),
-            h, p)
+            h, p_free)
         nlp.constraint(f"{prefix}.dynamics", dyn, 0, 0, scale=np.tile(sc.residual, d))
         nlp.constraint(f"{prefix}.start_derivative", start, 0, 0, scale=sc.residual)
         if not radau:
