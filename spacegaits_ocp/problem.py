@@ -143,6 +143,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
                           "('auto' does so for J2 only)", choices=("auto", "none", "J1", "J3")),
         "expand": Key(bool, False, doc="expand the NLP to SX: faster IPOPT iterations, but a "
                       "build time that grows with the mesh (5 s at N = 30, Radau 3)"),
+        "compile": Key(str, "auto", doc="compile the interval Functions to C, cached on disk "
+                       "($SPACEGAITS_CACHE, default ~/.cache/spacegaits_ocp): 'auto' when gcc is found "
+                       "(the first use of a model structure compiles, about 20 s), 'never'",
+                       choices=("auto", "never")),
     },
 }
 

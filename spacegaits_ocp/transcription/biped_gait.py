@@ -114,8 +114,11 @@ class BipedGaitOCP:
             k = ca.MX(st["value"])
         p = ca.vertcat(ca.DM(par.vector(0.0)[:-1]), k)
         self.T_sym, self.k_sym, self.p_sym = T, k, p
-        # Every parameter but a free k is a constant, folded into the interval Function.
-        p_constant = par.vector(np.nan if self.k_free else st["value"])
+        # The robot's constants are folded into the interval Function; k stays an input
+        # even when fixed, so that one compiled kernel serves every stiffness.
+        p_constant = par.vector(np.nan)
+        solver = pr["solver"]
+        compile_kernel = solver["compile"] == "auto" and not solver["expand"]
 
         defl = gait["leg_deflection_max"]
         x_lb = np.array([-np.pi, -np.pi, -defl, -defl, -np.pi / 2] + [-np.inf] * 5)
@@ -132,7 +135,7 @@ class BipedGaitOCP:
                                    xdot=np.r_[np.ones(5), np.full(5, 10.0)],
                                    u=np.array([TORQUE_SCALE, TORQUE_SCALE, weight, weight]),
                                    residual=np.r_[np.ones(5), np.full(5, weight)]),
-                               p_constant=p_constant)
+                               p_constant=p_constant, compile=compile_kernel)
         self.grid = grid
 
         # Path constraints at every collocation point and interval end (rows of _path_function).

@@ -45,6 +45,7 @@ import casadi as ca
 import numpy as np
 
 from spacegaits_ocp.models.phase import Phase
+from spacegaits_ocp.transcription.kernels import compiled_kernel
 from spacegaits_ocp.transcription.nlp import NLP
 
 SCHEMES = ("legendre", "radau")
@@ -269,6 +270,7 @@ class PhaseGrid:
         prefix: str | None = None,
         scales: "GridScales | None" = None,
         p_constant: np.ndarray | None = None,
+        compile: bool = False,
     ) -> "PhaseGrid":
         """Declare the phase's variables and its collocation constraints.
 
@@ -301,6 +303,9 @@ class PhaseGrid:
             (np,) values of the entries of ``p`` that are constants, NaN where the entry
             depends on decision variables; the constants are folded into the interval
             Function (they must equal the corresponding entries of ``p``).
+        compile : bool
+            Use the interval Function compiled to C (:mod:`.kernels`, cached on disk; the
+            SX Function when no compiler is found).
         """
         prefix = prefix or phase.name
         sc = scales or GridScales.unit(phase)
@@ -327,6 +332,8 @@ class PhaseGrid:
         h = T * ca.DM(fractions).T  # (1, N)
 
         F = cls.interval_function(phase, scheme, path, integrand, p_constant)
+        if compile:
+            F, _ = compiled_kernel(F)
         Fmap = F.map(f"{phase.name}_intervals", "serial", N, [7], [])
         p_free = p[free_parameters(phase.np, p_constant)] if phase.np else p
         dyn, start, end, cont, pv, iv = Fmap(

@@ -1,0 +1,163 @@
+"""Compiled interval kernels, cached on disk by a hash of the Function.
+
+The collocation NLP evaluates one SX interval Function (and its derivatives) N times
+per IPOPT iteration.  This module generates C code for that Function and for the
+three derivative Functions CasADi's MX automatic differentiation asks of it, compiles
+them once into a shared library and loads the library as an ``external`` Function,
+so that every later build of the same interval (any mesh, any problem with the same
+model structure) only loads it.
+
+Notation
+--------
+F(z_1..z_m) -> (y_1..y_n)   the interval Function, inputs z_i, outputs y_j.
+``jac_F``       dy/dz, every block (CasADi's ``F.jacobian()``): constraint Jacobian.
+``adj1_F``      (z, y, ybar) -> zbar = (dy/dz)^T ybar (``F.reverse(1)``): gradients.
+``jac_adj1_F``  the Jacobian of ``adj1_F``, which MX uses for the Hessian of the
+                Lagrangian: d zbar / d z = sum_j ybar_j d^2 y_j / dz^2 (built here
+                from one symmetric SX Hessian, which is about half the operations of
+                differentiating ``adj1_F`` again), d zbar / d ybar = (dy/dz)^T, and
+                d zbar / d y = 0.
+
+The library is keyed by the SHA-1 of ``F.serialize()`` and the compiler flags; it is
+compiled to a temporary name and renamed into place, under a file lock, so that
+concurrent processes compile it once.  Without a C compiler the SX Function is used
+as it is.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+
+#: Compiler and flags (-O1: measured here, -O2/-O3 compile several times longer for
+#: little faster code on these straight-line functions).
+COMPILER = "gcc"
+FLAGS = ("-O1", "-shared", "-fPIC")
+#: Options of the loaded external Function: forward derivatives through ``jac_F``
+#: (as the SX interval Function's options in collocation.py).
+EXTERNAL_OPTIONS = {"enable_forward": False, "der_options": {"enable_forward": False}}
+CACHE_ENV = "SPACEGAITS_CACHE"
+
+
+@dataclass(frozen=True)
+class KernelInfo:
+    """What :func:`compiled_kernel` did.
+
+    Attributes
+    ----------
+    path : pathlib.Path or None
+        The shared library (None when no compiler was found).
+    compiled : bool
+        True when this call compiled it (False: loaded from the cache).
+    seconds : float
+        Code generation and compilation time of this call [s] (0 when cached).
+    """
+
+    path: Path | None
+    compiled: bool
+    seconds: float
+
+
+def cache_dir() -> Path:
+    """``$SPACEGAITS_CACHE`` or ``~/.cache/spacegaits_ocp``, plus ``kernels``."""
+    root = os.environ.get(CACHE_ENV) or os.path.join(os.path.expanduser("~"), ".cache", "spacegaits_ocp")
+    return Path(root) / "kernels"
+
+
+def compiler_available() -> bool:
+    return shutil.which(COMPILER) is not None
+
+
+def hessian_jacobian_of_reverse(F: ca.Function) -> ca.Function:
+    """``jac_adj1_<F>`` with the signature of ``F.reverse(1).jacobian()``, built from the
+    symmetric Hessian of ybar^T F(z) (see the module's Notation)."""
+    A = F.reverse(1)
+    JA = A.jacobian()
+    z = [ca.SX.sym(F.name_in(i), F.sparsity_in(i)) for i in range(F.n_in())]
+    y_nom = [ca.SX.sym("out_" + F.name_out(j), F.sparsity_out(j)) for j in range(F.n_out())]
+    ybar = [ca.SX.sym("adj_" + F.name_out(j), F.sparsity_out(j)) for j in range(F.n_out())]
+    zbar_nom = [ca.SX.sym("out_adj_" + F.name_in(i), F.sparsity_in(i)) for i in range(F.n_in())]
+    y = F.call(z, True, False)
+    zv = ca.vertcat(*[ca.vec(v) for v in z])
+    lag = sum((ca.dot(b, v) for b, v in zip(ybar, y) if v.numel()), ca.SX(0))
+    H = ca.hessian(lag, zv)[0]
+    Jy = [ca.jacobian(ca.vec(v), zv) for v in y]
+    off = [0]
+    for v in z:
+        off.append(off[-1] + v.numel())
+    outs = {}
+    for i in range(F.n_in()):
+        rows = slice(off[i], off[i + 1])
+        name_i = F.name_in(i)
+        for k in range(F.n_in()):
+            outs[f"jac_adj_{name_i}_{F.name_in(k)}"] = H[rows, off[k]:off[k + 1]]
+        for j in range(F.n_out()):
+            outs[f"jac_adj_{name_i}_out_{F.name_out(j)}"] = ca.SX(F.sparsity_in(i).numel(), F.sparsity_out(j).numel())
+            outs[f"jac_adj_{name_i}_adj_{F.name_out(j)}"] = Jy[j][:, rows].T
+    names_out = [JA.name_out(k) for k in range(JA.n_out())]
+    missing = set(names_out) - set(outs)
+    if missing:
+        raise RuntimeError(f"unexpected Jacobian outputs of {A.name()}: {sorted(missing)[:4]}")
+    names_in = [JA.name_in(k) for k in range(JA.n_in())]
+    syms = dict(zip([F.name_in(i) for i in range(F.n_in())]
+                    + ["out_" + F.name_out(j) for j in range(F.n_out())]
+                    + ["adj_" + F.name_out(j) for j in range(F.n_out())]
+                    + ["out_adj_" + F.name_in(i) for i in range(F.n_in())], z + y_nom + ybar + zbar_nom))
+    return ca.Function(JA.name(), [syms[n] for n in names_in], [outs[n] for n in names_out],
+                       names_in, names_out, {"cse": True})
+
+
+def _library_key(F: ca.Function) -> str:
+    h = hashlib.sha1()
+    h.update(F.serialize().encode())
+    h.update(" ".join((COMPILER, *FLAGS, ca.__version__)).encode())
+    return h.hexdigest()[:20]
+
+
+def build_library(F: ca.Function, path: Path) -> None:
+    """Generate and compile the kernel library of F at ``path``."""
+    name = F.name()
+    with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
+        src = f"{name}_kernel.c"
+        cg = ca.CodeGenerator(src, {"with_header": False})
+        cg.add(F)
+        cg.add(F.jacobian())
+        cg.add(F.reverse(1))
+        cg.add(hessian_jacobian_of_reverse(F))
+        cg.generate(tmp + os.sep)
+        out = Path(tmp) / "kernel.so"
+        subprocess.run([COMPILER, *FLAGS, str(Path(tmp) / src), "-o", str(out), "-lm"], check=True,
+                       capture_output=True)
+        os.replace(out, path)
+
+
+def compiled_kernel(F: ca.Function) -> tuple[ca.Function, KernelInfo]:
+    """The compiled ``external`` version of F (building the library on first use), or F itself
+    when no C compiler is available."""
+    if not compiler_available():
+        return F, KernelInfo(None, False, 0.0)
+    directory = cache_dir()
+    directory.mkdir(parents=True, exist_ok=True)
+    path = directory / f"{F.name()}_{_library_key(F)}.so"
+    t0 = time.perf_counter()
+    built = False
+    if not path.is_file():
+        with open(directory / (path.name + ".lock"), "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            try:
+                if not path.is_file():
+                    build_library(F, path)
+                    built = True
+            finally:
+                fcntl.flock(lock, fcntl.LOCK_UN)
+    ext = ca.external(F.name(), str(path), EXTERNAL_OPTIONS)
+    return ext, KernelInfo(path, built, time.perf_counter() - t0 if built else 0.0)
