@@ -12,6 +12,7 @@ import csv
 from dataclasses import dataclass
 from pathlib import Path
 
+from spacegaits_ocp.analysis.sequential import SequentialStiffness, sequential_stiffness
 from spacegaits_ocp.models.biped import build_biped
 from spacegaits_ocp.problem import Problem
 from spacegaits_ocp.solve import SolveReport, solve_problem
@@ -40,12 +41,17 @@ CASE_STARTS = {"zero": 2, "free": 6}
 
 @dataclass
 class Case:
-    """One solved case of the comparison."""
+    """One solved case of the comparison.
+
+    ``sequential`` (k = 0 cases): the stiffness that minimises the same cost for this
+    case's motion held fixed (the seed's sequential design, :mod:`analysis.sequential`).
+    """
 
     cost: str
     stiffness: str
     report: SolveReport
     summary: dict
+    sequential: SequentialStiffness | None = None
 
     @property
     def row(self) -> dict:
@@ -77,6 +83,8 @@ class Case:
             "iterations": s["solver"]["iterations"],
             "solve_time_s": s["solver"]["wall_time_s"],
             "build_time_s": s["solver"]["build_time_s"],
+            "sequential_k": self.sequential.k if self.sequential else None,
+            "sequential_J": self.sequential.costs[self.cost] if self.sequential else None,
         }
 
 
@@ -113,7 +121,11 @@ def run_comparison(base: Problem, out_dir: Path, costs=("J1", "J2", "J3"), stiff
                                also_from=also, progress=progress)
         case_dir = out_dir / f"{cost}_{'k0' if stiff == 'zero' else 'kfree'}"
         summary = write_results(report, case_dir, plots=plots)
-        done[(cost, stiff)] = Case(cost, stiff, report, summary)
+        seq = None
+        if stiff == "zero":
+            st = base["stiffness"]
+            seq = sequential_stiffness(report.solution, cost, base[""]["gamma"], st["min"], st["max"])
+        done[(cost, stiff)] = Case(cost, stiff, report, summary, seq)
         write_tables(base, list(done.values()), out_dir, plots=False)
     cases = list(done.values())
     write_tables(base, cases, out_dir, plots=plots)
@@ -186,6 +198,24 @@ def comparison_markdown(base: Problem, cases: list[Case]) -> str:
             f"| {_fmt(r['com_vertical_excursion'])} | {r['com_shape']} | {r['intervals']} "
             f"| {r['reintegration_error']:.2e} | {r['impact_momentum_error']:.2e} | {r['ipopt_status']} "
             f"| {r['iterations']} |")
+    lines += [
+        "",
+        "## Sequential design: the gait at k = 0, then only k for that gait",
+        "",
+        "With the k = 0 motion held fixed, springs k replace part of the leg motors' force "
+        "(u_i(k) = u_i(0) + k q_i); the best k for each cost, beside the joint optimum.",
+        "",
+        "| cost | J at k = 0 | sequential k [N/m] | J sequential | ratio | joint k_opt [N/m] | J joint | ratio |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for cost in ("J1", "J2", "J3"):
+        z, f = by.get((cost, "zero")), by.get((cost, "free"))
+        if not z or z.get("sequential_k") is None:
+            continue
+        jf = f[cost] if f else None
+        lines.append(f"| {cost} | {_fmt(z[cost])} | {_fmt(z['sequential_k'], 5)} | {_fmt(z['sequential_J'])} "
+                     f"| {_fmt(z['sequential_J'] / z[cost], 3)} | {_fmt(f['k'] if f else None, 5)} | {_fmt(jf)} "
+                     f"| {_fmt(jf / z[cost] if jf is not None else None, 3)} |")
     lines += ["", "## The seed's findings, in numbers", ""]
     lines += findings(by)
     return "\n".join(lines) + "\n"
@@ -229,6 +259,21 @@ def findings(by: dict) -> list[str]:
             "work. The numbers above are physically checked (re-integration, dense-grid GRF and "
             "friction, impact momentum), so a ratio far below 0.8 is a property of the relaxed "
             "problem and its limits, not an artefact of the mesh.",
+            "",
+        ]
+    seq = {c: by[(c, "zero")] for c in ("J1", "J2") if (c, "zero") in by and by[(c, "zero")].get("sequential_k") is not None}
+    if len(seq) == 2:
+        s1, s2 = seq["J1"], seq["J2"]
+        g1, g2 = 1 - s1["sequential_J"] / s1["J1"], 1 - s2["sequential_J"] / s2["J2"]
+        holds = s1["sequential_k"] < 1.0 and g2 < 0.05
+        out += [
+            f"**(c) Sequentially (gait at k = 0, then only k), J1 keeps k = 0 and J2 gains almost nothing.** "
+            f"{'Holds' if holds else 'Does not hold'}: for the J1 gait the best k is {s1['sequential_k']:.4g} N/m "
+            f"({100 * g1:.2g} % lower J1), for the J2 gait {s2['sequential_k']:.4g} N/m ({100 * g2:.2g} % lower J2); "
+            f"jointly optimised, the same costs fall by {100 * (1 - by[('J1', 'free')]['J1'] / s1['J1']):.3g} % and "
+            f"{100 * (1 - by[('J2', 'free')]['J2'] / s2['J2']):.3g} %."
+            if ("J1", "free") in by and ("J2", "free") in by else
+            f"**(c)** sequential k: J1 {s1['sequential_k']:.4g} N/m, J2 {s2['sequential_k']:.4g} N/m.",
             "",
         ]
     z3, f3 = by.get(("J3", "zero")), by.get(("J3", "free"))

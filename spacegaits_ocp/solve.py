@@ -150,16 +150,17 @@ class MultistartResult:
                  "iterations": r.iterations, "wall_time_s": r.wall_time} for i, r in enumerate(self.results)]
 
 
-def _build_solvers(problem: Problem, ocp: BipedGaitOCP) -> float:
-    """A cold-start solver and a warm-start one (small initial barrier) of the same NLP."""
+def _build_solvers(problem: Problem, ocp: BipedGaitOCP, names: set[str]) -> float:
+    """The solvers of the NLP that the guesses use: ``default`` (cold start) and / or ``warm``
+    (small initial barrier); returns the build time [s] (about 0.6 s each)."""
     expand = problem["solver"]["expand"]
-    return (ocp.nlp.build_solver(ipopt_options(problem), expand=expand)
-            + ocp.nlp.build_solver(ipopt_options(problem, warm=True), expand=expand, name="warm"))
+    return sum(ocp.nlp.build_solver(ipopt_options(problem, warm=name == "warm"), expand=expand, name=name)
+               for name in sorted(names))
 
 
-def _worker_init(problem: Problem, fractions: np.ndarray, cost: str | None) -> None:
+def _worker_init(problem: Problem, fractions: np.ndarray, cost: str | None, names: set[str]) -> None:
     ocp = BipedGaitOCP(problem, build_biped(), fractions, cost=cost)
-    _build_solvers(problem, ocp)
+    _build_solvers(problem, ocp, names)
     _WORKER["ocp"] = ocp
 
 
@@ -193,8 +194,9 @@ def multistart(problem: Problem, model: BipedModel, fractions: np.ndarray, start
                also_from: list[Solution] = ()) -> MultistartResult:
     """Solve the first mesh from several guesses (in ``workers`` processes when > 1)."""
     ocp = BipedGaitOCP(problem, model, fractions, cost=cost)
-    build = _build_solvers(problem, ocp)
     guesses = _guesses(ocp, starts, seed, warm, list(also_from))
+    names = {solver for _, solver in guesses}
+    build = _build_solvers(problem, ocp, names)
     results: list[NLPResult] = []
 
     def report(res: NLPResult) -> None:
@@ -205,7 +207,7 @@ def multistart(problem: Problem, model: BipedModel, fractions: np.ndarray, start
 
     if workers > 1 and len(guesses) > 1:
         with ProcessPoolExecutor(max_workers=min(workers, len(guesses)), initializer=_worker_init,
-                                 initargs=(problem, fractions, cost)) as pool:
+                                 initargs=(problem, fractions, cost, names)) as pool:
             for res in pool.map(_worker_solve, guesses):
                 report(res)
     else:
