@@ -1,4 +1,5 @@
-"""Problem files: TOML, validated key by key against :data:`SCHEMA`.
+"""Problem files: TOML, validated key by key against :data:`SCHEMA` (biped) or
+:data:`QUADRUPED_SCHEMAS` (``model = "quadruped_sagittal"`` / ``"quadruped_coronal"``).
 
 Every key has a type, a default, a unit and an allowed range; unknown keys,
 wrong types and out-of-range values raise :class:`~spacegaits_ocp.errors.InputError`
@@ -16,7 +17,7 @@ from pathlib import Path
 
 from spacegaits_ocp.errors import InputError
 
-MODELS = ("biped",)
+MODELS = ("biped", "quadruped_sagittal", "quadruped_coronal")
 TRANSCRIPTIONS = ("collocation", "hzd")
 COSTS = ("J1", "J2", "J3")
 INF = math.inf
@@ -37,7 +38,13 @@ class Key:
     lo, hi : float
         Allowed closed range for numbers (``lo_open``: lower bound excluded).
     choices : tuple
-        Allowed values for strings.
+        Allowed values for strings (for ``type = list``: the named values allowed
+        besides a list of strings).
+    optional : bool
+        The key may stay unset (default None).
+    free : bool
+        The string ``"free"`` is accepted and read as None (a quantity left to the
+        optimiser, e.g. the quadruped's ``gait.speed``).
     """
 
     type: type
@@ -49,8 +56,12 @@ class Key:
     lo_open: bool = False
     choices: tuple = ()
     optional: bool = False
+    free: bool = False
 
     def allowed(self) -> str:
+        if self.type is list:
+            named = ", ".join(repr(c) for c in self.choices)
+            return f"one of {named}, or a list of phase names"
         if self.choices:
             return "one of " + ", ".join(repr(c) for c in self.choices)
         if self.type is bool:
@@ -59,7 +70,7 @@ class Key:
         lo = "" if self.lo == -INF else (f" > {self.lo:g}" if self.lo_open else f" >= {self.lo:g}")
         hi = "" if self.hi == INF else f" <= {self.hi:g}"
         rng = " and".join(s for s in (lo, hi) if s)
-        return f"{kind}{rng}" + (f" [{self.unit}]" if self.unit != "-" else "")
+        return f"{kind}{rng}" + (f" [{self.unit}]" if self.unit != "-" else "") + (' or "free"' if self.free else "")
 
 
 SCHEMA: dict[str, dict[str, Key]] = {
@@ -194,6 +205,14 @@ class Problem:
 
 
 def _check_value(source: str, dotted: str, spec: Key, value):
+    if spec.type is list:  # a named choice or a list of strings (checked further by its user)
+        if isinstance(value, str) and value in spec.choices:
+            return value
+        if isinstance(value, list) and value and all(isinstance(v, str) for v in value):
+            return list(value)
+        raise InputError(source, dotted, value, spec.allowed())
+    if spec.free and isinstance(value, str) and value.lower() == "free":
+        return None
     if spec.type is float and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
     if spec.type is float and isinstance(value, str) and value.lower() in ("inf", "+inf"):
@@ -212,30 +231,45 @@ def _check_value(source: str, dotted: str, spec: Key, value):
     return value
 
 
-def from_dict(raw: dict, source: str = "<problem>", default_name: str = "problem") -> Problem:
-    """Validate a parsed problem (tables as nested dicts) against :data:`SCHEMA`."""
-    values: dict[str, dict] = {t: {} for t in SCHEMA}
+def _read_tables(raw: dict, schema: dict[str, dict[str, Key]], source: str, default_name: str,
+                 tables_label: str) -> dict[str, dict]:
+    """Values of every key of ``schema`` (defaults filled in), each checked by :func:`_check_value`;
+    an unknown table or key raises InputError naming what ``schema`` allows."""
+    values: dict[str, dict] = {t: {} for t in schema}
+    tables = ", ".join(f"[{t}]" for t in schema if t)
     for key, val in raw.items():
         if isinstance(val, dict):
-            if key not in SCHEMA or key == "":
-                raise InputError(source, f"[{key}]", "table", "tables " + ", ".join(
-                    f"[{t}]" for t in SCHEMA if t))
+            if key not in schema or key == "":
+                raise InputError(source, f"[{key}]", "table", f"{tables_label}{tables}")
             for sub, v in val.items():
-                if sub not in SCHEMA[key]:
-                    raise InputError(source, f"{key}.{sub}", v, "keys of [" + key + "]: "
-                                     + ", ".join(SCHEMA[key]))
-                values[key][sub] = _check_value(source, f"{key}.{sub}", SCHEMA[key][sub], v)
+                if sub not in schema[key]:
+                    raise InputError(source, f"{key}.{sub}", v, "keys of [" + key + "]: " + ", ".join(schema[key]))
+                if v is None and schema[key][sub].optional:  # an unset / "free" value (with_changes)
+                    values[key][sub] = None
+                    continue
+                values[key][sub] = _check_value(source, f"{key}.{sub}", schema[key][sub], v)
         else:
-            if key not in SCHEMA[""]:
-                raise InputError(source, key, val, "top-level keys " + ", ".join(SCHEMA[""])
-                                 + " and tables " + ", ".join(f"[{t}]" for t in SCHEMA if t))
-            values[""][key] = _check_value(source, key, SCHEMA[""][key], val)
-    for table, keys in SCHEMA.items():
+            if key not in schema[""]:
+                raise InputError(source, key, val, "top-level keys " + ", ".join(schema[""]) + " and tables " + tables)
+            values[""][key] = _check_value(source, key, schema[""][key], val)
+    for table, keys in schema.items():
         for key, spec in keys.items():
             values[table].setdefault(key, spec.default)
-    name = values[""]["name"] or default_name
-    values[""]["name"] = name
-    _check_consistency(source, values)
+    values[""]["name"] = values[""]["name"] or default_name
+    return values
+
+
+def from_dict(raw: dict, source: str = "<problem>", default_name: str = "problem") -> Problem:
+    """Validate a parsed problem (tables as nested dicts) against :data:`SCHEMA` (the
+    biped's) or, for ``model = "quadruped_*"``, against :func:`schema_for` of that model."""
+    model = raw.get("model", "biped")
+    if model in QUADRUPED_MODELS:
+        values = _read_tables(raw, QUADRUPED_SCHEMAS[model], source, default_name, f"tables of a {model} file: ")
+        _check_quadruped(source, values, model)
+    else:
+        values = _read_tables(raw, SCHEMA, source, default_name, "tables ")
+        _check_consistency(source, values)
+    name = values[""]["name"]
     return Problem(path=Path(source) if source != "<problem>" else None, name=name, values=values)
 
 
@@ -276,13 +310,196 @@ def load(path: str | Path) -> Problem:
     return from_dict(raw, source=source, default_name=path.stem)
 
 
-def schema_markdown() -> str:
-    """The README's table of problem-file keys."""
+def schema_markdown(model: str = "biped") -> str:
+    """The README's table of problem-file keys of ``model`` (default: the biped's)."""
     lines = ["| key | type | default | unit | allowed | meaning |", "|---|---|---|---|---|---|"]
-    for table, keys in SCHEMA.items():
+    for table, keys in schema_for(model).items():
         for key, spec in keys.items():
             dotted = f"{table}.{key}" if table else key
-            default = "file name" if spec.default is None else repr(spec.default)
+            default = ("file name" if key == "name" else "free / none") if spec.default is None \
+                else repr(spec.default)
             lines.append(f"| `{dotted}` | {spec.type.__name__} | {default} | {spec.unit} | "
                          f"{spec.allowed()} | {spec.doc} |")
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- quadruped files
+QUADRUPED_MODELS = ("quadruped_sagittal", "quadruped_coronal")
+QUADRUPED_COSTS = ("seed", "J1", "J2", "J3")
+#: Named phase sequences per quadruped model (the transcription's SEQUENCES / CORONAL_SEQUENCES).
+QUADRUPED_SEQUENCES = {
+    "quadruped_sagittal": ("bound", "bound_double", "pronk"),
+    "quadruped_coronal": ("pace", "pace_double", "pronk"),
+}
+#: Named soils of ``environment.soil`` (``custom``: the ``[soil]`` table).
+SOIL_NAMES = ("rigid", "seed_demo", "custom")
+
+
+def _quadruped_schema(model: str) -> dict[str, dict[str, Key]]:
+    """Problem-file keys of a quadruped model (seed 001 Table 3 and eq. 22-25 defaults)."""
+    coronal = model == "quadruped_coronal"
+    plane = "coronal" if coronal else "sagittal"
+    return {
+        "": {
+            "name": Key(str, None, doc="problem name (default: the file name)", optional=True),
+            "description": Key(str, "", doc="free text"),
+            "model": Key(str, model, doc="robot model", choices=MODELS),
+            "cost": Key(str, "seed", doc="seed: (time-mean of the summed abs(tau))^2 (seed eq. 23); J1 motor heat, "
+                        "J2 mechanical cost of transport, J3 = gamma J1 + J2 (per weight and distance)",
+                        choices=QUADRUPED_COSTS),
+            "gamma": Key(float, 0.0032, doc="weight of J1 in J3", lo=0.0),
+        },
+        "robot": {
+            "body_mass": Key(float, 9.0, "kg", "body mass m (Table 3)", lo=0.0, lo_open=True),
+            "body_inertia": Key(float, 9.0 * (0.25**2 + 0.10**2) / 12.0 if coronal else 0.56, "kg m^2",
+                                "body roll inertia I_x (chosen: 9 kg box 0.25 m x 0.10 m)" if coronal
+                                else "body pitch inertia I (Table 3)", lo=0.0, lo_open=True),
+            "leg_mass": Key(float, 0.62, "kg", "VLeg mass m_l (Table 3; 0 = massless legs)", lo=0.0),
+            "leg_inertia": Key(float, 0.62 * 0.15**2 / 12.0, "kg m^2", "VLeg inertia about its CoM "
+                               "(chosen: 0.15 m rod)", lo=0.0),
+            "leg_com": Key(float, 0.075, "m", "hip to VLeg CoM l_l (chosen)", lo=0.0),
+            "damping": Key(float, 10.0, "N s/m", "prismatic-joint viscous damping c (Table 3)", lo=0.0),
+            "friction": Key(float, 0.8, "-", "Coulomb friction coefficient mu (chosen)", lo=0.0,
+                            lo_open=True),
+        },
+        "design": {
+            "k_mode": Key(str, "free", doc="leg stiffness k fixed or a decision variable",
+                          choices=("fixed", "free")),
+            "k": Key(float, 6000.0, "N/m", "k when fixed; initial guess when free (seed eq. 25)", lo=0.0,
+                     lo_open=True),
+            "k_min": Key(float, 100.0, "N/m", "lower bound of k (seed eq. 24)", lo=0.0, lo_open=True),
+            "k_max": Key(float, 20000.0, "N/m", "upper bound of k (seed eq. 24)", lo=0.0, lo_open=True),
+            "l0_mode": Key(str, "free", doc="rest leg length l0 fixed or free", choices=("fixed", "free")),
+            "l0": Key(float, 0.25, "m", "l0 when fixed; initial guess when free (seed eq. 25)", lo=0.0,
+                      lo_open=True),
+            "l0_min": Key(float, 0.20, "m", "lower bound of l0 (seed eq. 24)", lo=0.0, lo_open=True),
+            "l0_max": Key(float, 0.40, "m", "upper bound of l0 (seed eq. 24)", lo=0.0, lo_open=True),
+            "d_mode": Key(str, "fixed" if coronal else "free",
+                          doc=("CoM-to-hip distance v (coronal plane)" if coronal else
+                               "CoM-to-hip distance d (half the hip-to-hip distance)") + " fixed or free",
+                          choices=("fixed", "free")),
+            "d": Key(float, 0.125 if coronal else 0.20, "m",
+                     "v when fixed (chosen: half a 0.25 m body width)" if coronal
+                     else "d when fixed; initial guess when free (seed eq. 25; Table 3: 0.25)",
+                     lo=0.0, lo_open=True),
+            "d_min": Key(float, 0.05 if coronal else 0.20, "m", "lower bound of d (seed eq. 24)", lo=0.0,
+                         lo_open=True),
+            "d_max": Key(float, 0.30, "m", "upper bound of d (seed eq. 24)", lo=0.0, lo_open=True),
+        },
+        "gait": {
+            "sequence": Key(list, "pace" if coronal else "bound",
+                            doc="contact phases of one stride: a named sequence or a list of phases "
+                            + ("(flight, left_stance, double_stance, right_stance)" if coronal else
+                               "(flight, rear_stance, double_stance, front_stance)"),
+                            choices=QUADRUPED_SEQUENCES[model]),
+            "speed": Key(float, 1.0, "m/s", ("forward speed (out of the plane; normalises the costs)" if coronal
+                         else "mean speed L / T; \"free\": within [speed_min, speed_max]"),
+                         lo=0.0, lo_open=True, optional=not coronal, free=not coronal),
+            "speed_min": Key(float, 0.1, "m/s", "lower bound of a free speed (seed eq. 24)", lo=0.0,
+                             lo_open=True),
+            "speed_max": Key(float, 5.0, "m/s", "upper bound of a free speed (seed eq. 24)", lo=0.0,
+                             lo_open=True),
+            "apex_height": Key(float, 0.32, "m", "CoM apex height in the first flight (Table 3); "
+                               "\"free\": within l0 + [apex_above_l0_min, apex_above_l0_max]",
+                               lo=0.0, lo_open=True, optional=True, free=True),
+            "apex_above_l0_min": Key(float, 0.01, "m", "apex >= l0 + this (seed eq. 24)"),
+            "apex_above_l0_max": Key(float, 0.10, "m", "apex <= l0 + this (seed eq. 24)"),
+            "apex_phase": Key(int, None, doc="index in the sequence of the flight whose apex is "
+                              "constrained (default: the first flight)", lo=0, optional=True),
+            "duration_min": Key(float, 0.005, "s", "lower bound of every phase duration", lo=0.0,
+                                lo_open=True),
+            "duration_max": Key(float, 2.0, "s", "upper bound of every phase duration", lo=0.0, lo_open=True),
+            "clearance": Key(bool, True, doc="airborne feet stay above the terrain"),
+            "symmetric": Key(bool, False, doc="equal durations of phase j and j + n/2 (mirrored half "
+                             "strides, e.g. a symmetrical pace)"),
+            "escape_limit": Key(bool, False, doc="take-off speed |v_CoM| <= the body's escape velocity"),
+        },
+        "environment": {
+            "body": Key(str, "Earth", doc="celestial body (spacegaits bodies; any case)"),
+            "gravity": Key(float, None, "m/s^2", "g overriding the body's", lo=0.0, lo_open=True,
+                           optional=True),
+            "slope": Key(float, 0.0, "deg", ("lateral ground inclination omega" if coronal else
+                                             "ground inclination phi (uphill positive)"), lo=-45.0, hi=45.0),
+            "soil": Key(str, "rigid", doc="ground: rigid, the seed's demonstration soil (Fig. 9: K = 30000, "
+                        "B = 22500, n = 1.5) or the [soil] table; linearised under half the weight and put "
+                        "in series with the leg (spec contact.md)", choices=SOIL_NAMES),
+        },
+        "soil": {
+            "K": Key(float, 30000.0, "N/m^n", "custom soil stiffness (Hunt-Crossley)", lo=0.0, lo_open=True),
+            "B": Key(float, 22500.0, "N s/m^(n+1)", "custom soil damping", lo=0.0),
+            "n": Key(float, 1.5, "-", "custom soil exponent", lo=0.0, lo_open=True),
+        },
+        "actuators": {
+            "torque_max": Key(float, 30.0, "N m", "bound on |tau| of each hip", lo=0.0, lo_open=True),
+            "passive": Key(bool, False, doc="tau = 0 (a passive gait; the cost is then 0)"),
+        },
+        "transcription": {
+            "method": Key(str, "collocation", doc="transcription", choices=("collocation",)),
+            "scheme": Key(str, "radau", doc="collocation points", choices=("radau", "legendre")),
+            "degree": Key(int, 4, doc="collocation degree", lo=1, hi=5),
+            "intervals": Key(int, 8, doc="mesh intervals per phase", lo=1, hi=500),
+            "flight_intervals": Key(int, None, doc="mesh intervals of the flight phases (default: "
+                                    "transcription.intervals)", lo=1, hi=500, optional=True),
+        },
+        "checks": {
+            "state_tolerance": Key(float, 1e-4, "m, rad, m/s, rad/s", "max state error of the "
+                                   "re-integration of every phase", lo=0.0, lo_open=True),
+            "energy_tolerance": Key(float, 1e-7, "-", "relative drift of T + V in a passive phase "
+                                    "(c = 0, tau = 0) integrated from the gait's state", lo=0.0, lo_open=True),
+            "force_tolerance": Key(float, 1e-3, "-", "most negative stance leg force on the dense "
+                                   "re-integrated grid, relative to the weight", lo=0.0, lo_open=True),
+            "max_refinements": Key(int, 3, doc="mesh refinements (the failing phases' worst intervals split) while the "
+                                   "re-integration error is too large", lo=0, hi=10),
+            "max_intervals": Key(int, 40, doc="largest mesh per phase", lo=1, hi=1000),
+        },
+        "solver": {
+            "max_iter": Key(int, 1000, doc="IPOPT iterations per solve", lo=1),
+            "tol": Key(float, 1e-8, doc="IPOPT tolerance", lo=0.0, lo_open=True),
+            "starts": Key(int, 1, doc="multistart: number of initial guesses", lo=1, hi=1000),
+            "seed": Key(int, 0, doc="seed of the multistart's random initial guesses", lo=0),
+        },
+    }
+
+
+QUADRUPED_SCHEMAS: dict[str, dict[str, dict[str, Key]]] = {m: _quadruped_schema(m) for m in QUADRUPED_MODELS}
+
+
+def schema_for(model: str) -> dict[str, dict[str, Key]]:
+    """The problem-file keys of ``model`` (:data:`SCHEMA` for the biped)."""
+    if model == "biped":
+        return SCHEMA
+    if model in QUADRUPED_SCHEMAS:
+        return QUADRUPED_SCHEMAS[model]
+    raise InputError("schema", "model", model, SCHEMA[""]["model"].allowed())
+
+
+def _check_quadruped(source: str, values: dict, model: str) -> None:
+    from spacegaits_ocp.bodies import get_body
+
+    get_body(values["environment"]["body"], source=source, key="environment.body")
+    for var in ("k", "l0", "d"):
+        _pair(source, values, "design", f"{var}_min", f"{var}_max")
+        ds = values["design"]
+        if ds[f"{var}_mode"] == "free" and not ds[f"{var}_min"] <= ds[var] <= ds[f"{var}_max"]:
+            raise InputError(source, f"design.{var}", ds[var], f"within [design.{var}_min, design.{var}_max] = "
+                             f"[{ds[f'{var}_min']:g}, {ds[f'{var}_max']:g}] when design.{var}_mode = 'free'")
+    _pair(source, values, "gait", "speed_min", "speed_max", strict=True)
+    _pair(source, values, "gait", "duration_min", "duration_max", strict=True)
+    _pair(source, values, "gait", "apex_above_l0_min", "apex_above_l0_max")
+    g = values["gait"]
+    if model == "quadruped_sagittal" and g["speed"] is not None and not g["speed_min"] <= g["speed"] <= g["speed_max"]:
+        raise InputError(source, "gait.speed", g["speed"],
+                         f"within [gait.speed_min, gait.speed_max] = [{g['speed_min']:g}, {g['speed_max']:g}]"
+                         " m/s, or \"free\"")
+    ds = values["design"]
+    lo = (ds["l0_min"] if ds["l0_mode"] == "free" else ds["l0"]) + g["apex_above_l0_min"]
+    hi = (ds["l0_max"] if ds["l0_mode"] == "free" else ds["l0"]) + g["apex_above_l0_max"]
+    if g["apex_height"] is not None and not lo - 1e-12 <= g["apex_height"] <= hi + 1e-12:
+        raise InputError(source, "gait.apex_height", g["apex_height"],
+                         f"within l0 + [gait.apex_above_l0_min, gait.apex_above_l0_max] = [{lo:g}, {hi:g}] m, "
+                         "or \"free\"")
+    tr = values["transcription"]
+    largest = max(tr["intervals"], tr["flight_intervals"] or 0)
+    if values["checks"]["max_intervals"] < largest:
+        raise InputError(source, "checks.max_intervals", values["checks"]["max_intervals"],
+                         f">= the initial intervals per phase = {largest}")

@@ -7,7 +7,8 @@ import pytest
 from spacegaits_ocp import cli
 from spacegaits_ocp.problem import SCHEMA, from_dict, load, schema_markdown
 
-PROBLEMS = sorted((Path(__file__).parent.parent / "problems").glob("*.toml"))
+PROBLEMS = sorted((Path(__file__).parent.parent / "problems").glob("biped_*.toml"))
+QUADRUPED_PROBLEMS = sorted((Path(__file__).parent.parent / "problems").glob("quadruped_*.toml"))
 GOOD = (Path(__file__).parent.parent / "problems" / "biped_J1_kfree.toml").read_text()
 
 
@@ -91,3 +92,82 @@ def test_schema_table_documents_every_key():
     for table, keys in SCHEMA.items():
         for key in keys:
             assert f"`{table + '.' if table else ''}{key}`" in md
+
+
+# ----------------------------------------------------------------------------- quadruped files
+QUAD = 'model = "quadruped_sagittal"\n'
+
+
+@pytest.mark.parametrize("text, key, value_text, allowed_text", [
+    (QUAD + "[robot]\nhip_mass = 15.0\n", "robot.hip_mass", "15.0", "keys of [robot]: body_mass"),
+    (QUAD + "[robot]\nbody_mass = -9.0\n", "robot.body_mass", "-9.0", "a number > 0 [kg]"),
+    (QUAD + "cost = \"J4\"\n", "cost", "'J4'", "one of 'seed', 'J1', 'J2', 'J3'"),
+    (QUAD + "[gait]\nsequence = \"gallop\"\n", "gait.sequence", "'gallop'",
+     "one of 'bound', 'bound_double', 'pronk', or a list of phase names"),
+    (QUAD + "[gait]\nsequence = [\"rear_stance\", \"front_stance\"]\n", "gait.sequence", "front_stance",
+     "consecutive phases with a transition between them"),
+    (QUAD + "[gait]\nsequence = [\"rear_stance\", \"trot\"]\n", "gait.sequence", "trot", "phases among flight"),
+    (QUAD + "[gait]\nspeed = \"fast\"\n", "gait.speed", "'fast'", 'a number > 0 [m/s] or "free"'),
+    (QUAD + "[gait]\nspeed = 7.0\n", "gait.speed", "7.0", "within [gait.speed_min, gait.speed_max]"),
+    (QUAD + "[gait]\napex_height = 0.9\n", "gait.apex_height", "0.9", "within l0 +"),
+    (QUAD + "[design]\nk_min = 5000.0\nk_max = 100.0\n", "design.k_min", "5000.0", "reversed bounds"),
+    (QUAD + "[design]\nk = 50.0\n", "design.k", "50.0", "within [design.k_min, design.k_max]"),
+    (QUAD + "[environment]\nbody = \"Pluto\"\n", "environment.body", "'Pluto'", "one of Earth, Moon"),
+    (QUAD + "[environment]\nslope = 60.0\n", "environment.slope", "60.0", "a number >= -45 and <= 45 [deg]"),
+    (QUAD + "[environment]\nsoil = \"mud\"\n", "environment.soil", "'mud'", "one of 'rigid', 'seed_demo'"),
+    (QUAD + "[wheels]\ncount = 4\n", "[wheels]", "'table'", "tables of a quadruped_sagittal file"),
+    ('model = "quadruped_coronal"\n[gait]\nsequence = "bound"\n', "gait.sequence", "'bound'",
+     "one of 'pace', 'pace_double', 'pronk'"),
+    ('model = "quadruped_coronal"\n[gait]\nspeed = "free"\n', "gait.speed", "'free'", "a number > 0 [m/s]"),
+])
+def test_bad_quadruped_file_exits_2_with_a_clear_message(tmp_path, capsys, text, key, value_text, allowed_text):
+    path = write(tmp_path, text)
+    out = tmp_path / "out"
+    code, err = run_solve(path, capsys, out)
+    assert code == 2, err
+    lines = [ln for ln in err.strip().splitlines() if ln]
+    assert len(lines) == 1, err
+    msg = lines[0]
+    assert str(path) in msg and key in msg and allowed_text in msg and value_text in msg, msg
+    assert "Traceback" not in err
+    assert not out.exists(), "nothing is written on bad input"
+
+
+@pytest.mark.parametrize("path", QUADRUPED_PROBLEMS, ids=[p.stem for p in QUADRUPED_PROBLEMS])
+def test_shipped_quadruped_files_are_valid(path):
+    from spacegaits_ocp.solve_quadruped import quadruped_setup
+
+    prob = load(path)
+    assert prob.name == path.stem and prob.model.startswith("quadruped_")
+    setup = quadruped_setup(prob)
+    assert setup.params.m == prob["robot"]["body_mass"]
+
+
+def test_quadruped_defaults_are_the_seeds():
+    """Table 3 robot, eq. (24) bounds, eq. (25) start, free speed / apex read as None."""
+    prob = from_dict({"model": "quadruped_sagittal", "gait": {"speed": "free", "apex_height": "free"}})
+    r, d = prob["robot"], prob["design"]
+    assert (r["body_mass"], r["leg_mass"], r["damping"], r["body_inertia"]) == (9.0, 0.62, 10.0, 0.56)
+    assert (d["k_min"], d["k_max"], d["l0_min"], d["l0_max"], d["d_min"], d["d_max"]) == (
+        100.0, 20000.0, 0.20, 0.40, 0.20, 0.30)
+    assert (d["k"], d["l0"], d["d"]) == (6000.0, 0.25, 0.20)
+    assert prob["gait"]["speed"] is None and prob["gait"]["apex_height"] is None
+    assert prob.cost == "seed"
+
+
+def test_quadruped_schema_tables_document_every_key():
+    from spacegaits_ocp.problem import QUADRUPED_SCHEMAS
+
+    for model, schema in QUADRUPED_SCHEMAS.items():
+        md = schema_markdown(model)
+        for table, keys in schema.items():
+            for key in keys:
+                assert f"`{table + '.' if table else ''}{key}`" in md
+    assert schema_markdown() == schema_markdown("biped")
+
+
+def test_quadruped_with_changes_keeps_free_values():
+    prob = load(Path(__file__).parent.parent / "problems" / "quadruped_earth_design.toml")
+    changed = prob.with_changes({"environment.body": "Mars", "design.k_mode": "fixed"}, name="mars_k_fixed")
+    assert changed["gait"]["speed"] is None and changed["gait"]["apex_height"] is None
+    assert changed["environment"]["body"] == "Mars" and changed.name == "mars_k_fixed"

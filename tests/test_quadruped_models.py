@@ -669,3 +669,30 @@ def test_parameters_vector_names_and_validation():
     assert all(n == names[0] for n in names)
     with pytest.raises(InputError):
         model.phase("trot")
+
+
+def test_touchdown_map_with_massless_legs_is_finite_and_the_identity_on_rates():
+    """m_l = I_l = 0: a touchdown while the other leg stays airborne takes no impulse (massless
+    legs), so every rate, the airborne leg's included, is continuous; with leg mass the
+    map is the plastic impact (body velocities change)."""
+    import numpy as np
+
+    from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
+
+    model = sagittal_model()
+    rng = np.random.default_rng(3)
+    for source, target in (("flight", "front_stance"), ("flight", "rear_stance")):
+        tr = model.transition(source, target)
+        ph = model.phase(source)
+        x = np.r_[0.0, 0.28, 0.05, -0.2, 0.3, rng.normal(size=ph.nq)]
+        for params, identity in ((SagittalParameters(m_l=0.0, I_l=0.0), True), (SagittalParameters(), False)):
+            out = tr.map(x=x, p=params.to_vector())
+            x_post = np.array(out["x_post"]).ravel()
+            assert np.all(np.isfinite(x_post))
+            keep = [i for i, n in enumerate(ph.state_names) if n in model.phase(target).state_names]
+            rates_pre = x[ph.nq:][[i for i in keep if i < ph.nq]]
+            nq_post = model.phase(target).nq
+            if identity:
+                np.testing.assert_allclose(x_post[nq_post:], rates_pre, atol=1e-12)
+            else:
+                assert np.max(np.abs(x_post[nq_post:] - rates_pre)) > 1e-6

@@ -43,6 +43,11 @@ def run(args) -> int:
     costs = _list(args.costs, COSTS, "--costs")
     stiffness = _list(args.stiffness, STIFFNESS, "--stiffness")
     base = problem_file.load(args.problem)
+    if base.model != "biped":  # the quadruped's Table 4: python -m spacegaits_ocp.quadruped_table
+        from spacegaits_ocp.errors import InputError
+
+        raise InputError(args.problem, "model", base.model, "'biped' (compare runs the biped's k = 0 / k free "
+                         "table; for the quadruped's Table 4 run python -m spacegaits_ocp.quadruped_table)")
     from spacegaits_ocp.compare import run_comparison
     from spacegaits_ocp.solve import default_progress
 

@@ -586,7 +586,18 @@ def _build_transition(layout: PlaneLayout, source: str, target: str) -> Transiti
     M_pre = _mechanics(layout, s_pre, q, qd, P)["M"]
     M_post = ca.substitute(_mechanics(layout, s_post, q_s, qd_s, P_post)["M"], q_s, q_post)
     # plastic impact: E^T (M_pre (E qd_post) - M_pre qd_pre) = 0, and E^T M_pre E = M_post
-    qd_post = ca.solve(M_post, ca.mtimes(E.T, ca.mtimes(M_pre, qd)))
+    rhs = ca.mtimes(E.T, ca.mtimes(M_pre, qd))
+    if n_post > 3:
+        # A leg airborne before and after: with massless legs (m_l = I_l = 0) its rows of
+        # M_post and of the right-hand side vanish (its rate is not determined by the
+        # impact); keep that rate continuous.  z = 0 for legs with mass: the map is unchanged.
+        z = ca.if_else(P.leg_mass + P.leg_inertia == 0, 1.0, 0.0)
+        sel = ca.DM.zeros(n_post, n_post)
+        for i in range(3, n_post):
+            sel[i, i] = 1.0
+        M_post = M_post + z * sel
+        rhs = rhs + z * ca.mtimes(sel, ca.vertcat(*[ca.DM.zeros(3, 1), qd[keep[3:]]]))
+    qd_post = ca.solve(M_post, rhs)
     x_post = ca.vertcat(q_post, qd_post)
     legs = tuple(layout.legs[j] for j in landing)
     fn = ca.Function(f"{prefix}_map", [x, p], [x_post, p_post] + [feet[j] for j in landing],

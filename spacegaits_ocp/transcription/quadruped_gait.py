@@ -1,4 +1,4 @@
-"""Periodic quadruped gaits of the sagittal virtual-leg model as a multiphase NLP.
+"""Periodic quadruped gaits of the sagittal or coronal virtual-leg model as a multiphase NLP.
 
 Seed 001, section 5.4 (eq. 22-25), reading in ``shared/spec/quadruped.md``: the
 seed's optimisation of desired speed, apex height, initial state, stiffness,
@@ -12,14 +12,24 @@ Notation
 Model: :func:`~spacegaits_ocp.models.quadruped_sagittal.sagittal_model`, states
 per phase as listed there (body x, y, theta and the airborne legs' angles, then
 rates), inputs tau = (tau_rear, tau_front) [N m], parameters p (19,) of
-:class:`~spacegaits_ocp.models.quadruped_sagittal.SagittalParameters`.
+:class:`~spacegaits_ocp.models.quadruped_sagittal.SagittalParameters`; or the
+coronal model (:func:`~spacegaits_ocp.models.quadruped_coronal.coronal_model`:
+z, y, psi, delta_left / delta_right, :class:`CoronalParameters`), addressed here
+by the roles of :data:`~spacegaits_ocp.models.virtual_leg.PARAM_ROLES` (the text
+below uses the sagittal names).  The coronal stride is laterally periodic
+(L = 0); its forward speed v_f (out of the plane) only sets the distance
+D = v_f T of the costs.  A soil enters as k_eq = k k_g / (k + k_g) and
+c_eq = c c_g / (c + c_g) in p (the design variable stays the leg's k).
 The stride is a cyclic phase sequence (:data:`SEQUENCES` or any list with
 transitions in the model) transcribed by
 :class:`~spacegaits_ocp.transcription.multiphase.MultiphaseOCP` (see its
 Notation for T_j, X_j, p_j, L).  One rest length l0 serves both VLegs.
 
 m_t = m + 2 m_l total mass [kg]; W = m_t g [N]; g_n = g cos(phi) [m/s^2];
-T = sum_j T_j stride time [s]; L stride length [m]; v = L / T mean speed [m/s].
+T = sum_j T_j stride time [s]; L stride length [m]; v = L / T mean speed [m/s];
+D = L (sagittal) or v_f T (coronal) the distance of the costs [m];
+P_i = tau_i (gamma_i_dot - theta_dot) hip power [W] (the phase grids' integrand,
+at the collocation points).
 
 Decision vector, in order (block names): ``k`` [N/m], ``l0`` [m], ``d`` [m]
 (design free only), then the stride's blocks (``durations`` (n,),
@@ -27,7 +37,9 @@ Decision vector, in order (block names): ``k`` [N/m], ``l0`` [m], ``d`` [m]
 then for the seed cost, per phase, ``<j>_<name>.tau_pos`` / ``.tau_neg`` (2, N_j)
 [N m] and ``.abs_torque_integral`` (1, N_j) [N m s] (the running integral of
 sum |tau| over the stride, interval by interval), and last ``mean_abs_torque``
-(1,) [N m].
+(1,) [N m]; for J2 / J3 instead, per phase, ``<j>_<name>.power_pos`` /
+``.power_neg`` (2, N_j d) [W].  (A design variable listed in ``fixed_design``
+keeps its block, with equal bounds.)
 
 Constraints
 -----------
@@ -50,7 +62,8 @@ Constraints
   apex = h_des (or free) and ``l0 + 0.01 <= apex <= l0 + 0.10`` (seed eq. 24);
   the CoM height stays at or below the apex at every collocation point and
   interval start of the stride (the apex is the stride's highest point);
-* take-off speed ``|v_c| <= v_escape`` at the start of every flight (``escape_limit``).
+* take-off speed ``|v_c| <= v_escape`` at the start of every flight (``escape_limit``);
+* ``symmetric``: T_j = T_{j + n/2} (mirrored half strides).
 
 Costs
 -----
@@ -58,7 +71,10 @@ Costs
 exact through slacks tau = tau_pos - tau_neg, tau_pos, tau_neg >= 0 per
 interval (tau is constant on each interval, so the integral is the sum of
 h_k (tau_pos + tau_neg)); ``J1``: 1 / (m_t g L) int sum_i tau_i^2 dt [N m s]
-(motor heat per weight and distance, as the biped's J1).
+(motor heat per weight and distance, as the biped's J1, with L -> D); ``J2``:
+1 / (W D) int sum_i |P_i| dt [-] (mechanical cost of transport, exact through
+slacks P = P_pos - P_neg at the collocation points, as :mod:`spacegaits_ocp.costs`);
+``J3`` = gamma J1 + J2.  Every cost is evaluated on every solution.
 """
 
 from __future__ import annotations
@@ -72,6 +88,8 @@ import numpy as np
 
 from spacegaits_ocp.bodies import get_body
 from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.models.contact import series
+from spacegaits_ocp.models.quadruped_coronal import CoronalParameters, coronal_model
 from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
 from spacegaits_ocp.models.virtual_leg import VirtualLegModel
 from spacegaits_ocp.transcription.collocation import CollocationScheme, GridScales
@@ -89,8 +107,16 @@ SEQUENCES: dict[str, tuple[str, ...]] = {
     "bound_double": ("rear_stance", "double_stance", "front_stance", "flight"),
     "pronk": ("double_stance", "flight"),
 }
-COSTS = ("seed", "J1")
+#: Named sequences of the coronal model (left / right VLegs).
+CORONAL_SEQUENCES: dict[str, tuple[str, ...]] = {
+    "pace": ("left_stance", "flight", "right_stance", "flight"),
+    "pace_double": ("left_stance", "double_stance", "right_stance", "flight"),
+    "pronk": ("double_stance", "flight"),
+}
+MODELS = ("sagittal", "coronal")
+COSTS = ("seed", "J1", "J2", "J3")
 DESIGN_MODES = ("free", "fixed")
+DESIGN_NAMES = ("k", "l0", "d")
 #: Seed eq. (24): bounds of the design variables.
 STIFFNESS_BOUNDS = (100.0, 20000.0)  # [N/m]
 REST_LENGTH_BOUNDS = (0.20, 0.40)  # [m]
@@ -111,8 +137,26 @@ class QuadrupedGaitSettings:
     ----------
     phases : str or tuple of str
         A name of :data:`SEQUENCES` or an explicit cyclic list of phase names.
+    model : str
+        ``"sagittal"`` (pitch, rear / front VLegs) or ``"coronal"`` (roll, left /
+        right VLegs; the stride is laterally periodic, stride length 0, and
+        ``speed`` is the out-of-plane forward speed that turns the costs into
+        per-distance values).
     body : str
         Celestial body (:mod:`spacegaits_ocp.bodies`); sets g.
+    gravity : float or None
+        g [m/s^2] overriding the body's (None: the body's).
+    slope : float or None
+        Ground inclination [rad] overriding the parameters' phi / omega.
+    ground_compliance : tuple of float or None
+        (k_g [N/m], c_g [N s/m]) of a linearised soil: the dynamics use the leg
+        and the ground in series, k_eq = k k_g / (k + k_g), c_eq likewise
+        (spec contact.md, seed 3.4.5).  None: rigid ground.
+    fixed_design : tuple of str
+        With ``design = "free"``: names among ``k``, ``l0``, ``d`` held at their
+        ``design_start`` values (the others stay free).
+    gamma : float
+        Weight of J1 in J3 = gamma J1 + J2 [-].
     speed : float or None
         Mean forward speed L / T [m/s]; None: free within ``speed_bounds``.
     speed_bounds : tuple of float
@@ -133,7 +177,8 @@ class QuadrupedGaitSettings:
     design_start : tuple of float
         (k, l0, d) initial guess when free (seed eq. 25).
     cost : str
-        ``"seed"`` (mean |tau| summed over the hips, squared) or ``"J1"``.
+        ``"seed"`` (mean |tau| summed over the hips, squared), ``"J1"``, ``"J2"``
+        or ``"J3"`` (see the module docstring).
     passive : bool
         Fix tau = 0 (a passive gait; the cost is then identically 0).
     torque_max : float
@@ -144,6 +189,13 @@ class QuadrupedGaitSettings:
         Airborne feet stay above the terrain.
     intervals : int or dict
         Mesh intervals per phase (a dict maps phase names to counts, default 8).
+    symmetric : bool
+        Equal durations of phase j and phase j + n/2 (the two half strides mirror each
+        other: a symmetrical pace or bound); needs an even sequence whose second half
+        is the first with the legs swapped.
+    fractions : dict or None
+        Non-uniform meshes: phase index j in the sequence -> (N_j,) interval lengths as
+        fractions of the phase duration (overrides ``intervals`` for that phase).
     scheme, degree : str, int
         Collocation scheme and degree.  Default Radau, degree 4 with 8 intervals:
         on the Earth bound (fixed design) re-integrating each phase with the
@@ -157,7 +209,13 @@ class QuadrupedGaitSettings:
     """
 
     phases: str | tuple[str, ...] = "bound"
+    model: str = "sagittal"
     body: str = "Earth"
+    gravity: float | None = None
+    slope: float | None = None
+    ground_compliance: tuple[float, float] | None = None
+    fixed_design: tuple[str, ...] = ()
+    gamma: float = 0.0032
     speed: float | None = 1.0
     speed_bounds: tuple[float, float] = SPEED_BOUNDS
     apex_height: float | None = 0.32
@@ -174,25 +232,42 @@ class QuadrupedGaitSettings:
     escape_limit: bool = False
     clearance: bool = True
     intervals: int | dict = 8
+    fractions: dict | None = None
+    symmetric: bool = False
     scheme: str = "radau"
     degree: int = 4
     duration_bounds: tuple[float, float] = (0.005, 2.0)
     ipopt: dict = field(default_factory=dict)
 
-    def sequence(self, model: VirtualLegModel, source: str = "command line") -> list[str]:
+    def named_sequences(self) -> dict[str, tuple[str, ...]]:
+        """The named sequences of this settings' model."""
+        return CORONAL_SEQUENCES if self.model == "coronal" else SEQUENCES
+
+    def sequence(self, model: VirtualLegModel, source: str = "command line", key: str = "phases") -> list[str]:
         """The validated phase sequence."""
         names = self.phases
+        named = self.named_sequences()
         if isinstance(names, str):
-            if names not in SEQUENCES:
-                raise InputError(source, "phases", names, "one of " + ", ".join(SEQUENCES) + " or a list of phases")
-            names = SEQUENCES[names]
+            if names not in named:
+                raise InputError(source, key, names, "one of " + ", ".join(named) + " or a list of phases")
+            names = named[names]
         return validate_sequence(list(names), list(model.phases), lambda a, b: (a, b) in model.transitions,
-                                 source=source, key="phases")
+                                 source=source, key=key)
 
     def validate(self, source: str = "command line") -> None:
         """Raise :class:`InputError` for a bad setting."""
         if self.cost not in COSTS:
             raise InputError(source, "cost", self.cost, ", ".join(COSTS))
+        if self.model not in MODELS:
+            raise InputError(source, "model", self.model, ", ".join(MODELS))
+        if self.model == "coronal" and self.speed is None:
+            raise InputError(source, "speed", "free", "a forward speed > 0 m/s for the coronal model "
+                             "(it only normalises the costs: the motion is out of the plane)")
+        for n in self.fixed_design:
+            if n not in DESIGN_NAMES:
+                raise InputError(source, "fixed_design", n, ", ".join(DESIGN_NAMES))
+        if self.gravity is not None and not (np.isfinite(self.gravity) and self.gravity > 0):
+            raise InputError(source, "gravity", self.gravity, "> 0 m/s^2")
         if self.design not in DESIGN_MODES:
             raise InputError(source, "design", self.design, ", ".join(DESIGN_MODES))
         if self.speed is not None and not (np.isfinite(self.speed) and self.speed > 0):
@@ -308,13 +383,14 @@ def _com_function(ph) -> ca.Function:
 
 
 class QuadrupedGaitOCP:
-    """The sagittal quadruped's periodic-gait NLP.
+    """The quadruped's periodic-gait NLP (sagittal or coronal virtual-leg model).
 
     Parameters
     ----------
     settings : QuadrupedGaitSettings
-    params : SagittalParameters, optional
-        Physical constants (Table 3 defaults); g is replaced by the body's gravity,
+    params : SagittalParameters or CoronalParameters, optional
+        Physical constants (Table 3 defaults); g is replaced by the body's gravity
+        (or ``settings.gravity``), the inclination by ``settings.slope`` when set,
         and k, l0, d are ignored when the design is free.
     model : VirtualLegModel, optional
     source : str
@@ -326,16 +402,22 @@ class QuadrupedGaitOCP:
         self.settings = settings or QuadrupedGaitSettings()
         self.source = source
         self.settings.validate(source)
-        self.model = model or sagittal_model()
+        coronal = self.settings.model == "coronal"
+        self.model = model or (coronal_model() if coronal else sagittal_model())
+        self.layout = self.model.layout
         self.sequence = self.settings.sequence(self.model, source)
         self.body = get_body(self.settings.body, source=source)
-        base = params or SagittalParameters()
-        self.params = dataclasses.replace(base, g=self.body.g)
+        base = params or (CoronalParameters() if coronal else SagittalParameters())
+        g = self.settings.gravity if self.settings.gravity is not None else self.body.g
+        changes = {self.role("gravity"): g}
+        if self.settings.slope is not None:
+            changes[self.role("incline")] = float(self.settings.slope)
+        self.params = dataclasses.replace(base, **changes)
         self.scheme = CollocationScheme.make(self.settings.scheme, self.settings.degree)
         self.phases = [self.model.phase(n) for n in self.sequence]
         self.transitions = [self.model.transition(a, self.sequence[(j + 1) % len(self.sequence)])
                             for j, a in enumerate(self.sequence)]
-        self.names = list(SagittalParameters.field_names())
+        self.names = list(type(self.params).field_names())
         self.nlp = NLP()
         self._solver_built = False
         t0 = time.perf_counter()
@@ -353,7 +435,38 @@ class QuadrupedGaitOCP:
     @property
     def weight(self) -> float:
         """W = m_t g [N]."""
-        return self.params.total_mass * self.params.g
+        return self.params.total_mass * self.value("gravity")
+
+    @property
+    def coronal(self) -> bool:
+        return self.settings.model == "coronal"
+
+    def role(self, role: str) -> str:
+        """Parameter name of a role of :data:`~spacegaits_ocp.models.virtual_leg.PARAM_ROLES`."""
+        return self.layout.param(role)
+
+    def value(self, role: str) -> float:
+        """Numeric value of a parameter role in :attr:`params`."""
+        return float(getattr(self.params, self.role(role)))
+
+    def foot_param(self, leg: str, axis: str) -> str:
+        """Name of a stance foot's coordinate (axis ``"h"`` along, ``"v"`` normal to the slope)."""
+        ab = "ab"[self.layout.legs.index(leg)]
+        return self.role(f"foot_{ab}_{axis}")
+
+    def equivalent(self, k, c):
+        """Leg in series with the linearised ground (identity on rigid ground)."""
+        if self.settings.ground_compliance is None:
+            return k, c
+        kg, cg = self.settings.ground_compliance
+        return series(k, kg), series(c, cg)
+
+    def state_role(self, name: str) -> str:
+        """``horizontal``, ``vertical``, ``angle`` or ``leg`` for a coordinate name (rates: the
+        coordinate's role)."""
+        base = name[:-4] if name.endswith("_dot") else name
+        lay = self.layout
+        return {lay.horizontal: "horizontal", lay.vertical: "vertical", lay.angle: "angle"}.get(base, "leg")
 
     def _pidx(self, name: str) -> int:
         return self.names.index(name)
@@ -362,47 +475,63 @@ class QuadrupedGaitOCP:
     def _build(self) -> None:
         s, par, nlp = self.settings, self.params, self.nlp
         W = self.weight
-        g_n = par.g * np.cos(par.phi)
+        g_n = self.value("gravity") * np.cos(self.value("incline"))
+        self.g_n = g_n
         if s.design == "free":
             k0, l00, d0 = s.design_start
-            k = nlp.variable("k", 1, *s.stiffness_bounds, k0, scale=1e3)
-            l0 = nlp.variable("l0", 1, *s.rest_length_bounds, l00, scale=0.1)
-            d = nlp.variable("d", 1, *s.half_distance_bounds, d0, scale=0.1)
+
+            def bounds(name, b, v):
+                return (v, v) if name in s.fixed_design else b
+
+            k = nlp.variable("k", 1, *bounds("k", s.stiffness_bounds, k0), k0, scale=1e3)
+            l0 = nlp.variable("l0", 1, *bounds("l0", s.rest_length_bounds, l00), l00, scale=0.1)
+            d = nlp.variable("d", 1, *bounds("d", s.half_distance_bounds, d0), d0, scale=0.1)
         else:
-            k, l0, d = ca.MX(par.k), ca.MX(par.l0_rear), ca.MX(par.d)
+            k, l0, d = ca.MX(par.k), ca.MX(self.value("rest_length_a")), ca.MX(self.value("half_distance"))
         self.k_sym, self.l0_sym, self.d_sym = k, l0, d
         entries = [ca.MX(v) for v in par.to_vector()]
-        if s.design == "free":  # fixed: the parameters' own values (l0_front may differ)
-            entries[self._pidx("k")] = k
-            entries[self._pidx("l0_rear")] = l0
-            entries[self._pidx("l0_front")] = l0
-            entries[self._pidx("d")] = d
+        k_eq, c_eq = self.equivalent(k, ca.MX(par.c))
+        entries[self._pidx("k")] = k_eq
+        entries[self._pidx("c")] = c_eq
+        if s.design == "free":  # fixed: the parameters' own values (the second l0 may differ)
+            entries[self._pidx(self.role("rest_length_a"))] = l0
+            entries[self._pidx(self.role("rest_length_b"))] = l0
+            entries[self._pidx(self.role("half_distance"))] = d
         p = ca.vertcat(*entries)
 
         self.apex_index = self._apex_index()
-        l0_typ = float(s.design_start[1]) if s.design == "free" else par.l0_rear
+        l0_typ = float(s.design_start[1]) if s.design == "free" else self.value("rest_length_a")
         tau_scale = max(0.1 * W * l0_typ, 1e-6)
         self.tau_scale = tau_scale
-        v_typ = s.speed if s.speed is not None else 1.0
+        v_typ = 0.2 if self.coronal else (s.speed if s.speed is not None else 1.0)
         setups = []
         self._path_rows = []
         for j, ph in enumerate(self.phases):
-            N = self.intervals(ph.name)
-            fr = np.full(N, 1.0 / N)
+            if s.fractions is not None and j in s.fractions:
+                fr = np.asarray(s.fractions[j], float)
+            else:
+                N = self.intervals(ph.name)
+                fr = np.full(N, 1.0 / N)
             path, rows = self._path_function(ph)
             self._path_rows.append(rows)
             setups.append(PhaseSetup(
                 fractions=fr, duration_bounds=s.duration_bounds, duration_init=0.1,
                 x_bounds=self._state_bounds(ph), u_bounds=self._input_bounds(ph), path=path,
-                scales=self._scales(ph, v_typ, tau_scale)))
-        shift_params = ("foot_rear_x", "foot_front_x")
+                integrand=self._power_function(ph), scales=self._scales(ph, v_typ, tau_scale)))
+        shift_params = (self.role("foot_a_h"), self.role("foot_b_h"))
+        # coronal: laterally periodic (no net sideways travel), L = 0
+        L_bounds = (0.0, 0.0) if self.coronal else (0.0, np.inf)
         ocp = MultiphaseOCP.build(nlp, self.phases, [t.map for t in self.transitions], self.scheme, setups, p,
-                                  shift_state="x", shift_params=shift_params,
-                                  stride_length_bounds=(0.0, np.inf), stride_length_init=0.2,
+                                  shift_state=self.layout.horizontal, shift_params=shift_params,
+                                  stride_length_bounds=L_bounds, stride_length_init=0.0 if self.coronal else 0.2,
                                   stride_length_scale=0.2)
         self.ocp = ocp
         T, L = ocp.stride_time, ocp.stride_length
         self.T_sym, self.L_sym = T, L
+        #: distance the costs are normalised by [m]: the stride length, or (coronal) the
+        #: out-of-plane forward travel speed * T
+        D = s.speed * T if self.coronal else L
+        self.D_sym = D
 
         # ----- apex of the CoM in one flight phase (ballistic), the stride's highest CoM point
         self.apex_sym = None
@@ -449,8 +578,23 @@ class QuadrupedGaitOCP:
                 for leg in tr.legs:
                     nlp.constraint(f"{pre}.liftoff_{leg}", out[f"liftoff_{leg}"], 0, 0, scale=W)
 
-        # ----- mean speed
-        if s.speed is not None:
+        # ----- symmetric half strides
+        if s.symmetric:
+            n = len(self.sequence)
+            a, b = self.layout.phases[1], self.layout.phases[3]
+            swap = {a: b, b: a}
+            ok = n % 2 == 0 and all(swap.get(self.sequence[j], self.sequence[j]) == self.sequence[j + n // 2]
+                                    for j in range(n // 2))
+            if not ok:
+                raise InputError(self.source, "symmetric", self.sequence,
+                                 "a sequence whose second half is its first with the legs swapped")
+            half = n // 2
+            nlp.constraint("symmetric_durations", ocp.durations[:half] - ocp.durations[half:], 0, 0, scale=0.01)
+
+        # ----- mean speed (the coronal plane's speed is out of the plane: no constraint)
+        if self.coronal:
+            pass
+        elif s.speed is not None:
             nlp.constraint("speed", L - s.speed * T, 0, 0, scale=0.1)
         else:
             nlp.constraint("speed.min", L - s.speed_bounds[0] * T, 0, np.inf, scale=0.1)
@@ -470,10 +614,21 @@ class QuadrupedGaitOCP:
         heat = 0
         abs_int = 0
         abs_exact = 0
+        abs_power = 0
+        abs_power_slack = 0
+        power_scale = W * 0.1
         for j, grid in enumerate(ocp.grids):
             U, h = grid.U, grid.h
             heat = heat + ca.sum2(h * ca.sum1(U**2))
             abs_exact = abs_exact + ca.sum2(h * ca.sum1(ca.fabs(U)))
+            P = grid.integrand_values  # (2, N d) hip powers [W]
+            abs_power = abs_power + ca.sum2(grid.weights * ca.sum1(ca.fabs(P)))
+            if s.cost in ("J2", "J3") and not s.passive:
+                pre = ocp.prefix(j)
+                ppos = nlp.variable(f"{pre}.power_pos", P.shape, lb=0.0, scale=power_scale)
+                pneg = nlp.variable(f"{pre}.power_neg", P.shape, lb=0.0, scale=power_scale)
+                nlp.constraint(f"{pre}.power_split", P - (ppos - pneg), 0, 0, scale=power_scale)
+                abs_power_slack = abs_power_slack + ca.sum2(grid.weights * ca.sum1(ppos + pneg))
             if s.cost == "seed" and not s.passive:
                 pre = ocp.prefix(j)
                 pos = nlp.variable(f"{pre}.tau_pos", U.shape, lb=0.0, scale=tau_scale)
@@ -488,10 +643,16 @@ class QuadrupedGaitOCP:
                                scale=tau_scale * 0.01)
                 abs_int = C[:, grid.N - 1]
         seed_cost = (abs_exact / T) ** 2
-        J1 = heat / (W * L)
-        self.cost_exprs = {"seed": seed_cost, "J1": J1, "mean_abs_torque": abs_exact / T}
+        J1 = heat / (W * D)
+        J2 = abs_power / (W * D)
+        J3 = s.gamma * J1 + J2
+        self.cost_exprs = {"seed": seed_cost, "J1": J1, "J2": J2, "J3": J3, "mean_abs_torque": abs_exact / T}
         if s.passive:
             objective = ca.MX(0)
+        elif s.cost == "J2":
+            objective = abs_power_slack / (W * D)
+        elif s.cost == "J3":
+            objective = s.gamma * J1 + abs_power_slack / (W * D)
         elif s.cost == "seed":
             # M = 1/T int sum |tau| dt as a variable: M T = int ..., objective M^2.  Squaring
             # the quadrature itself would couple every slack in a dense Hessian block
@@ -506,7 +667,14 @@ class QuadrupedGaitOCP:
         extra = [self.apex_sym] if self.apex_sym is not None else []
         self._summary_fn = nlp.function(
             "quadruped_summary",
-            ca.vertcat(seed_cost, J1, abs_exact / T, T, L, k, l0, d, *extra))
+            ca.vertcat(seed_cost, J1, abs_exact / T, T, L, k, l0, d, J2, J3, *extra))
+
+    def _power_function(self, ph) -> ca.Function:
+        """``power(x, xdot, u, p) -> l`` (2,): hip powers tau_i (gamma_i_dot - theta_dot) [W]."""
+        x, xdot, u, p = _sym(ph.outputs)
+        out = ph.outputs(x=x, xdot=xdot, u=u, p=p)
+        P = ca.vertcat(*[out[f"hip_power_{leg}"] for leg in self.layout.legs])
+        return ca.Function(f"{ph.name}_hip_power", [x, xdot, u, p], [P], ["x", "xdot", "u", "p"], ["l"])
 
     def _lifted_into(self, j: int) -> tuple[str, ...]:
         """Legs that lift off at the transition into phase j."""
@@ -526,13 +694,17 @@ class QuadrupedGaitOCP:
     def _state_bounds(self, ph) -> tuple[np.ndarray, np.ndarray]:
         lb, ub = [], []
         for n in ph.state_names:
-            if n == "y":
+            role = self.state_role(n)
+            if n.endswith("_dot"):
+                lb.append(-np.inf)
+                ub.append(np.inf)
+            elif role == "vertical":
                 lb.append(0.0)
                 ub.append(5.0)
-            elif n == "theta":
+            elif role == "angle":
                 lb.append(-np.pi / 3)
                 ub.append(np.pi / 3)
-            elif n.startswith("gamma") and not n.endswith("_dot"):
+            elif role == "leg":
                 lb.append(-np.pi / 2)
                 ub.append(np.pi / 2)
             else:
@@ -543,7 +715,7 @@ class QuadrupedGaitOCP:
     @property
     def massless_legs(self) -> bool:
         """m_l = I_l = 0: an airborne leg's angle has no inertia."""
-        return self.params.m_l == 0.0 and self.params.I_l == 0.0
+        return self.value("leg_mass") == 0.0 and self.value("leg_inertia") == 0.0
 
     def _input_bounds(self, ph) -> tuple[np.ndarray, np.ndarray]:
         """Torque bounds of a phase.  Passive: tau = 0, except for the airborne legs
@@ -558,18 +730,19 @@ class QuadrupedGaitOCP:
         return -t, t
 
     def _scales(self, ph, v: float, tau_scale: float) -> GridScales:
-        par = self.params
         W = self.weight
+        g = max(self.value("gravity"), 0.1)
         nq = ph.nq
         q_names = ph.state_names[:nq]
         x_sc, rate_sc, acc_sc, row_sc = [], [], [], []
         for n in q_names:
-            if n == "x":
-                x_sc.append(0.2), rate_sc.append(max(v, 0.1)), acc_sc.append(max(par.g, 0.1)), row_sc.append(W)
-            elif n == "y":
-                x_sc.append(0.3), rate_sc.append(0.5), acc_sc.append(max(par.g, 0.1)), row_sc.append(W)
-            elif n == "theta":
-                x_sc.append(0.2), rate_sc.append(1.0), acc_sc.append(10.0), row_sc.append(W * par.d)
+            role = self.state_role(n)
+            if role == "horizontal":
+                x_sc.append(0.2), rate_sc.append(max(v, 0.1)), acc_sc.append(g), row_sc.append(W)
+            elif role == "vertical":
+                x_sc.append(0.3), rate_sc.append(0.5), acc_sc.append(g), row_sc.append(W)
+            elif role == "angle":
+                x_sc.append(0.2), rate_sc.append(1.0), acc_sc.append(10.0), row_sc.append(W * self.value("half_distance"))
             else:
                 x_sc.append(0.5), rate_sc.append(3.0), acc_sc.append(30.0), row_sc.append(tau_scale)
         x = np.r_[x_sc, rate_sc]
@@ -615,8 +788,11 @@ class QuadrupedGaitOCP:
         if s.design == "free":
             k, l0, d = s.design_start
         else:
-            k, l0, d = par.k, par.l0_rear, par.d
-        v = s.speed if s.speed is not None else 0.5 * (s.speed_bounds[0] + min(s.speed_bounds[1], 2.0))
+            k, l0, d = par.k, self.value("rest_length_a"), self.value("half_distance")
+        if self.coronal:
+            v = 0.0  # no net travel in the coronal plane
+        else:
+            v = s.speed if s.speed is not None else 0.5 * (s.speed_bounds[0] + min(s.speed_bounds[1], 2.0))
         h = s.apex_height if s.apex_height is not None else l0 + np.mean(s.apex_above_rest_length)
         return GuessShape(speed=v, stance_factor=1.0, apex_rise=max(h - 0.97 * l0, 0.005), k=k, l0=l0, d=d)
 
@@ -633,10 +809,13 @@ class QuadrupedGaitOCP:
         if s.speed is None:
             out.speed = float(rng.uniform(s.speed_bounds[0], min(s.speed_bounds[1], 2.0)))
         if s.design == "free":
-            out.k = float(np.exp(rng.uniform(np.log(2000.0), np.log(10000.0))))
-            out.k = float(np.clip(out.k, *s.stiffness_bounds))
-            out.l0 = float(np.clip(base.l0 + rng.uniform(-0.02, 0.04), *s.rest_length_bounds))
-            out.d = float(np.clip(base.d + rng.uniform(-0.02, 0.05), *s.half_distance_bounds))
+            if "k" not in s.fixed_design:
+                out.k = float(np.exp(rng.uniform(np.log(2000.0), np.log(10000.0))))
+                out.k = float(np.clip(out.k, *s.stiffness_bounds))
+            if "l0" not in s.fixed_design:
+                out.l0 = float(np.clip(base.l0 + rng.uniform(-0.02, 0.04), *s.rest_length_bounds))
+            if "d" not in s.fixed_design:
+                out.d = float(np.clip(base.d + rng.uniform(-0.02, 0.05), *s.half_distance_bounds))
         return out
 
     def guess(self, shape: GuessShape | None = None) -> np.ndarray:
@@ -653,12 +832,13 @@ class QuadrupedGaitOCP:
         """
         shape = shape or self.default_shape()
         s, par = self.settings, self.params
-        g_n = par.g * np.cos(par.phi)
+        g_n = self.g_n
         m_t = par.total_mass
         seq = self.sequence
         n = len(seq)
         stance = [self.model.layout.stance_of(nm) for nm in seq]
-        Ts = shape.stance_factor * np.pi * np.sqrt(0.5 * m_t / shape.k)
+        k_eq = float(self.equivalent(shape.k, par.c)[0])
+        Ts = shape.stance_factor * np.pi * np.sqrt(0.5 * m_t / k_eq)
         Ta = 2.0 * np.sqrt(2.0 * shape.apex_rise / max(g_n, 1e-9))
         dur = self._guess_durations(stance, Ts, Ta, s.duration_bounds)
         T = float(np.sum(dur))
@@ -715,10 +895,11 @@ class QuadrupedGaitOCP:
         if s.design == "free":
             vals.update(k=shape.k, l0=shape.l0, d=shape.d)
         pvec = par.to_vector()
+        pvec[self._pidx("k")], pvec[self._pidx("c")] = (float(v_) for v_ in self.equivalent(
+            shape.k if s.design == "free" else par.k, par.c))
         if s.design == "free":
-            pvec[self._pidx("k")] = shape.k
-            pvec[self._pidx("l0_rear")] = pvec[self._pidx("l0_front")] = l0
-            pvec[self._pidx("d")] = d
+            pvec[self._pidx(self.role("rest_length_a"))] = pvec[self._pidx(self.role("rest_length_b"))] = l0
+            pvec[self._pidx(self.role("half_distance"))] = d
         vals["durations"] = dur
         vals["stride_length"] = L
         phase_states = []
@@ -731,10 +912,10 @@ class QuadrupedGaitOCP:
             Xc = np.column_stack([state_and_rate(ph, j, t) for t in tc])
             N = grid.N
             pj = pvec.copy()
-            for leg, ab in zip(legs, ("rear", "front")):
+            for ab, leg in zip("ab", legs):
                 if leg in ph.stance_legs:
-                    pj[self._pidx(f"foot_{ab}_x")] = foot_x(leg, j)
-                    pj[self._pidx(f"foot_{ab}_y")] = getattr(par, f"ground_{ab}")
+                    pj[self._pidx(self.role(f"foot_{ab}_h"))] = foot_x(leg, j)
+                    pj[self._pidx(self.role(f"foot_{ab}_v"))] = self.value(f"ground_{ab}")
             U = np.zeros((2, N))
             A0 = np.array(ph.ode.map(N)(Xm[:, :N], U, np.tile(pj[:, None], N)))
             bad = ~np.all(np.isfinite(A0), axis=0)
@@ -750,6 +931,82 @@ class QuadrupedGaitOCP:
             if j == 0 and ocp.cyclic:
                 vals["cyclic_params"] = pj[ocp.cyclic]
         ocp.guess_vector(vals, phase_states)
+        return self.nlp.vector(vals)
+
+    def _slack_guess(self, vals: dict, inputs: list[np.ndarray], durations: np.ndarray,
+                     powers: list[np.ndarray] | None = None) -> None:
+        """Values of the cost slacks consistent with the inputs U_j (nu, N_j) (and the hip
+        powers at the collocation points, for J2 / J3)."""
+        s, ocp = self.settings, self.ocp
+        if s.passive:
+            return
+        if s.cost == "seed":
+            run, total = 0.0, 0.0
+            for j, U in enumerate(inputs):
+                pre = ocp.prefix(j)
+                h = durations[j] * ocp.setups[j].fractions
+                vals[f"{pre}.tau_pos"] = np.maximum(U, 0.0)
+                vals[f"{pre}.tau_neg"] = np.maximum(-U, 0.0)
+                run = run + np.cumsum(h * np.abs(U).sum(axis=0))
+                vals[f"{pre}.abs_torque_integral"] = run[None, :]
+                run = float(run[-1])
+                total = run
+            vals["mean_abs_torque"] = total / float(np.sum(durations))
+        elif s.cost in ("J2", "J3") and powers is not None:
+            for j, P in enumerate(powers):
+                pre = ocp.prefix(j)
+                vals[f"{pre}.power_pos"] = np.maximum(P, 0.0)
+                vals[f"{pre}.power_neg"] = np.maximum(-P, 0.0)
+
+    def guess_from_result(self, res: "QuadrupedGaitResult") -> np.ndarray:
+        """Decision vector of this NLP from a solution of the same problem on another mesh.
+
+        States are interpolated (linearly, over the old mesh and collocation points) to
+        this mesh's points, each new interval takes the old input at its midpoint, A0
+        (A1) follow from the model's ode, and the cost slacks from the inputs.
+        """
+        ocp = self.ocp
+        vals = {}
+        if self.settings.design == "free":
+            vals.update(k=res.k, l0=res.l0, d=res.d)
+        vals["durations"] = res.durations
+        vals["stride_length"] = res.stride_length
+        if ocp.cyclic:
+            vals["cyclic_params"] = res.phases[0].p[ocp.cyclic]
+        phase_states, inputs, powers = [], [], []
+        for j, (ph, v) in enumerate(zip(self.phases, res.phases)):
+            grid = ocp.grids[j]
+            t_old = np.r_[v.mesh_times, v.collocation_times]
+            X_old = np.hstack([v.X, v.Xc])
+            order = np.argsort(t_old, kind="stable")
+            t_old, X_old = t_old[order], X_old[:, order]
+            times = grid.times(v.duration)
+
+            def interp(t, t_old=t_old, X_old=X_old):
+                return np.vstack([np.interp(t, t_old, row) for row in X_old])
+
+            Xm, Xc = interp(times["mesh"]), interp(times["collocation"])
+            N = grid.N
+            mid = 0.5 * (times["mesh"][:-1] + times["mesh"][1:])
+            k_old = np.clip(np.searchsorted(v.mesh_times, mid, side="right") - 1, 0, v.U.shape[1] - 1)
+            U = v.U[:, k_old]
+            P = np.tile(v.p[:, None], N)
+            A0 = np.array(ph.ode.map(N)(Xm[:, :N], U, P))
+            fd = np.gradient(Xm, times["mesh"], axis=1)[:, :N]
+            A0[~np.isfinite(A0)] = fd[~np.isfinite(A0)]
+            st = {"X": Xm, "Xc": Xc, "U": U, "A0": A0}
+            if not self.scheme.end_is_collocated:
+                A1 = np.array(ph.ode.map(N)(Xm[:, 1:], U, P))
+                A1[~np.isfinite(A1)] = 0.0
+                st["A1"] = A1
+            phase_states.append(st)
+            inputs.append(U)
+            d = self.scheme.degree
+            Uc = np.repeat(U, d, axis=1)
+            pw = self._power_function(ph).map(N * d)(Xc, np.zeros_like(Xc), Uc, np.tile(v.p[:, None], N * d))
+            powers.append(np.array(pw))
+        ocp.guess_vector(vals, phase_states)
+        self._slack_guess(vals, inputs, res.durations, powers)
         return self.nlp.vector(vals)
 
     @staticmethod
@@ -840,25 +1097,40 @@ class QuadrupedGaitOCP:
         self.build_time += t
         return t
 
-    def solve(self, w0: np.ndarray | None = None) -> QuadrupedGaitResult:
+    def build_warm_solver(self) -> float:
+        """A second IPOPT solver (``"warm"``) with a small initial barrier, for guesses taken
+        from a solution (:meth:`guess_from_result`); returns its build time [s]."""
+        opts = {"max_iter": 1000, "mu_init": 1e-4, "bound_push": 1e-6, "bound_frac": 1e-6}
+        if self.settings.passive:
+            opts["bound_relax_factor"] = 0.0
+        opts.update(self.settings.ipopt)
+        t = self.nlp.build_solver(opts, expand=False, name="warm")
+        self.build_time += t
+        return t
+
+    def solve(self, w0: np.ndarray | None = None, solver: str = "default") -> QuadrupedGaitResult:
+        """Solve from ``w0`` (default: :meth:`guess`) with the named solver (``"warm"``:
+        :meth:`build_warm_solver`)."""
         if not self._solver_built:
             self.build_solver()
+        if solver == "warm" and "warm" not in self.nlp._solvers:
+            self.build_warm_solver()
         w0 = self.guess() if w0 is None else w0
-        res = self.nlp.solve(w0)
+        res = self.nlp.solve(w0, solver=solver)
         return self.result(res)
 
     def result(self, res: NLPResult) -> QuadrupedGaitResult:
         vals = np.array(self._summary_fn(res.w)).ravel()
-        seed_cost, J1, mean_abs, T, L, k, l0, d = vals[:8]
-        apex = float(vals[8]) if self.apex_sym is not None else None
-        costs = {"seed": float(seed_cost), "J1": float(J1)}
+        seed_cost, J1, mean_abs, T, L, k, l0, d, J2, J3 = vals[:10]
+        apex = float(vals[10]) if self.apex_sym is not None else None
+        costs = {"seed": float(seed_cost), "J1": float(J1), "J2": float(J2), "J3": float(J3)}
         return QuadrupedGaitResult(
             sequence=list(self.sequence), success=res.success, status=res.status, iterations=res.iterations,
             solve_time=res.wall_time, build_time=self.build_time, durations=res.block("durations").ravel(),
             k=float(k), l0=float(l0), d=float(d), cost_name=self.settings.cost,
             cost=0.0 if self.settings.passive else costs[self.settings.cost], costs=costs,
             mean_abs_torque=float(mean_abs), stride_time=float(T), stride_length=float(L),
-            speed=float(L / T), apex_height=apex, max_violation=res.max_violation,
+            speed=float(self.settings.speed if self.coronal else L / T), apex_height=apex, max_violation=res.max_violation,
             phases=self.ocp.values(res), nlp=res)
 
     def parameters(self, res: NLPResult | QuadrupedGaitResult) -> list[np.ndarray]:

@@ -1,0 +1,196 @@
+"""The seed's Table 4 (quadruped design optima, Earth and Mars) beside this project's.
+
+Regenerate ``results/quadruped/`` with one command::
+
+    python -m spacegaits_ocp.quadruped_table --solve
+
+which solves every shipped ``problems/quadruped_*.toml`` into
+``results/quadruped/<name>/`` (``spacegaits solve``'s back end, one process) and then
+writes ``results/quadruped/table4.md`` and ``table4.csv`` from the Earth and Mars design
+optima (``quadruped_earth_design``, ``quadruped_mars_design``) and ``gaits.md`` / ``gaits.csv``
+(one line per solved problem: costs, design, gait, Hildebrand class).  Without
+``--solve`` only the tables are rebuilt from the result directories already there.
+
+Reading of the seed's rows in this formulation (spec ``quadruped.md``): the seed's
+"initial conditions" xdot_0, y_0, thetadot_0 are a state at the apex of a flight (zero
+vertical velocity, y_0 >= l0 + 0.01); here they are the body's forward speed, the system
+CoM height and the body pitch rate at the apex of the constrained flight of the periodic
+stride, so y_0 = h_des and xdot_0 is close to the mean speed xdot_des.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+#: Seed 001, Table 4: (row, unit, Earth, Mars).
+SEED_TABLE4 = [
+    ("xdot_des", "m/s", 0.79, 0.96),
+    ("h_des", "m", 0.33, 0.32),
+    ("xdot_0", "m/s", 0.79, 0.52),
+    ("y_0", "m", 0.34, 0.37),
+    ("thetadot_0", "rad/s", 0.00, 0.19),
+    ("k", "N/m", 5631.00, 6000.00),
+    ("l0", "m", 0.27, 0.28),
+    ("d", "m", 0.20, 0.25),
+]
+DESIGN_PROBLEMS = {"Earth": "quadruped_earth_design", "Mars": "quadruped_mars_design"}
+
+
+def apex_state(result_dir: Path) -> dict:
+    """Body forward speed, system CoM height and pitch rate at the CoM's highest sample of
+    the first flight phase in ``trajectory.csv``."""
+    with open(Path(result_dir) / "trajectory.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    first, block = None, []
+    for i, r in enumerate(rows):
+        if r["phase"] == "flight":
+            if first is None or i == first + len(block):
+                first = i if first is None else first
+                block.append(r)
+        elif first is not None:
+            break
+    if not block:
+        return {"xdot_0": None, "y_0": None, "thetadot_0": None}
+    k = int(np.argmax([float(r["com_y"]) for r in block]))
+    r = block[k]
+    return {"xdot_0": float(r["x_dot"]), "y_0": float(r["com_y"]), "thetadot_0": float(r["theta_dot"])}
+
+
+def project_row(result_dir: Path) -> dict:
+    """Table 4 quantities of one solved design problem."""
+    s = json.loads((Path(result_dir) / "summary.json").read_text())
+    out = {"xdot_des": s["gait"]["speed"], "h_des": s["gait"]["apex_height"], "k": s["design"]["k"],
+           "l0": s["design"]["l0"], "d": s["design"]["d"]}
+    out.update(apex_state(result_dir))
+    out["summary"] = s
+    return out
+
+
+def _fmt(v, unit):
+    if v is None:
+        return "-"
+    return f"{v:.0f}" if unit == "N/m" else f"{v:.2f}"
+
+
+def write_table4(results: Path) -> list[Path]:
+    """``table4.md`` and ``table4.csv`` in ``results`` from the Earth and Mars result directories."""
+    results = Path(results)
+    ours = {}
+    for body, name in DESIGN_PROBLEMS.items():
+        d = results / name
+        ours[body] = project_row(d) if (d / "summary.json").is_file() else None
+    header = ["parameter", "unit", "seed Earth", "this project Earth", "seed Mars", "this project Mars"]
+    rows = []
+    for key, unit, e, m in SEED_TABLE4:
+        rows.append([key, unit, _fmt(e, unit), _fmt(ours["Earth"][key] if ours["Earth"] else None, unit),
+                     _fmt(m, unit), _fmt(ours["Mars"][key] if ours["Mars"] else None, unit)])
+    extra = []
+    for label, unit, get in (
+        ("cost (mean abs tau)^2", "N^2 m^2", lambda s: s["costs"]["seed"]),
+        ("J1", "N m s", lambda s: s["costs"]["J1"]),
+        ("J2", "-", lambda s: s["costs"]["J2"]),
+        ("J3", "-", lambda s: s["costs"]["J3"]),
+        ("mean duty factor", "-", lambda s: s["hildebrand"]["mean_duty_factor"]),
+        ("phase relationship", "-", lambda s: s["hildebrand"]["phase_relationship"]),
+        ("gait class", "-", lambda s: s["hildebrand"]["label"]),
+        ("success (IPOPT and checks)", "-", lambda s: s["success"]),
+    ):
+        vals = []
+        for body in ("Earth", "Mars"):
+            o = ours[body]
+            v = get(o["summary"]) if o else None
+            vals.append("-" if v is None else (f"{v:.4g}" if isinstance(v, float) else str(v)))
+        extra.append([label, unit, "not given", vals[0], "not given", vals[1]])
+    with open(results / "table4.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows(rows + extra)
+    lines = ["# Seed 001 Table 4 (design optimisation, bound) beside this project's optima", "",
+             "Problems: `problems/quadruped_earth_design.toml`, `problems/quadruped_mars_design.toml` "
+             "(Table 3 robot, seed eq. 24 bounds, eq. 25 start, cost (time-mean of the summed |tau|)^2).",
+             "Regenerate: `python -m spacegaits_ocp.quadruped_table --solve`.", "",
+             "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows + extra]
+    lines += ["", "The seed's optimum comes from fmincon over 65-stride simulations with a PD leg "
+              "controller; here the periodic stride itself is the decision variable (direct "
+              "collocation), and xdot_0, y_0, thetadot_0 are read at the apex of the constrained "
+              "flight (see `spacegaits_ocp/quadruped_table.py`)."]
+    (results / "table4.md").write_text("\n".join(lines) + "\n")
+    return [results / "table4.md", results / "table4.csv"]
+
+
+def write_gaits(results: Path) -> list[Path]:
+    """One line per solved problem in ``results``: ``gaits.md`` and ``gaits.csv``."""
+    results = Path(results)
+    header = ["problem", "model", "body", "slope_deg", "sequence", "cost", "success", "seed", "J1", "J2", "J3",
+              "k", "l0", "d", "speed", "apex", "stride_time", "mean_duty_factor", "phase_relationship", "gait",
+              "iterations", "wall_s"]
+    rows = []
+    for d in sorted(p for p in results.iterdir() if (p / "summary.json").is_file()):
+        s = json.loads((d / "summary.json").read_text())
+        h = s["hildebrand"]
+        rows.append([s["problem"], s["model"], s["environment"]["body"], s["environment"]["slope_deg"],
+                     "-".join(s["gait"]["sequence"]), s["cost"], s["success"], s["costs"]["seed"],
+                     s["costs"]["J1"], s["costs"]["J2"], s["costs"]["J3"], s["design"]["k"], s["design"]["l0"],
+                     s["design"]["d"], s["gait"]["speed"], s["gait"]["apex_height"], s["gait"]["stride_time"],
+                     h["mean_duty_factor"], h["phase_relationship"], h["label"], s["solver"]["iterations"],
+                     s["solver"]["wall_s"]])
+
+    def f(v):
+        if isinstance(v, float):
+            return f"{v:.4g}"
+        return "-" if v is None else str(v)
+
+    with open(results / "gaits.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows(rows)
+    lines = ["# Solved quadruped problems", "", "Regenerate: `python -m spacegaits_ocp.quadruped_table --solve`.", "",
+             "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(f(v) for v in r) + " |" for r in rows]
+    (results / "gaits.md").write_text("\n".join(lines) + "\n")
+    return [results / "gaits.md", results / "gaits.csv"]
+
+
+def solve_all(results: Path, problems: Path, progress=None) -> list[bool]:
+    """Solve every ``problems/quadruped_*.toml`` into ``results/<name>/``."""
+    from spacegaits_ocp import problem as problem_file
+    from spacegaits_ocp.commands.solve import backend
+
+    ok = []
+    for path in sorted(Path(problems).glob("quadruped_*.toml")):
+        prob = problem_file.load(path)
+        outcome = backend(prob)(prob, Path(results) / prob.name, progress=progress)
+        if progress:
+            progress(outcome.line)
+        ok.append(outcome.success)
+    return ok
+
+
+def main(argv=None) -> int:
+    import os
+    import sys
+
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    parser = argparse.ArgumentParser(prog="python -m spacegaits_ocp.quadruped_table", description=__doc__.splitlines()[0])
+    parser.add_argument("results", nargs="?", default="results/quadruped", help="results directory")
+    parser.add_argument("--problems", default="problems", help="directory of the quadruped_*.toml files")
+    parser.add_argument("--solve", action="store_true", help="solve every shipped quadruped problem first")
+    args = parser.parse_args(argv)
+    results = Path(args.results)
+    results.mkdir(parents=True, exist_ok=True)
+    ok = [True]
+    if args.solve:
+        ok = solve_all(results, Path(args.problems), progress=lambda m: sys.stderr.write(m + "\n"))
+    for p in write_table4(results) + write_gaits(results):
+        print(p)
+    return 0 if all(ok) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
