@@ -17,8 +17,11 @@ from spacegaits_ocp.errors import InputError
 COMMAND_MODULES = [
     "solve",
     "compare",
+    "sweep",
     "classify",
     "contact",
+    "simulate",
+    "terrain",
     "bodies",
     "list",
 ]
