@@ -310,17 +310,28 @@ def load(path: str | Path) -> Problem:
     return from_dict(raw, source=source, default_name=path.stem)
 
 
+def key_table(schema: dict[str, dict[str, Key]], dotted=None, unset=None, allowed=None) -> str:
+    """A markdown table of a file's keys (problem and terrain files).
+
+    ``dotted(table, key)``, ``unset(key, spec)`` and ``allowed(spec)`` give the key's name, the
+    default column of a key without a default and the allowed column (defaults:
+    ``table.key``, ``"-"``, :meth:`Key.allowed`).
+    """
+    dotted = dotted or (lambda table, key: f"{table}.{key}" if table else key)
+    unset = unset or (lambda key, spec: "-")
+    allowed = allowed or (lambda spec: spec.allowed())
+    lines = ["| key | type | default | unit | allowed | meaning |", "|---|---|---|---|---|---|"]
+    for table, keys in schema.items():
+        for key, spec in keys.items():
+            default = unset(key, spec) if spec.default is None else repr(spec.default)
+            lines.append(f"| `{dotted(table, key)}` | {spec.type.__name__} | {default} | {spec.unit} | "
+                         f"{allowed(spec)} | {spec.doc} |")
+    return "\n".join(lines)
+
+
 def schema_markdown(model: str = "biped") -> str:
     """The README's table of problem-file keys of ``model`` (default: the biped's)."""
-    lines = ["| key | type | default | unit | allowed | meaning |", "|---|---|---|---|---|---|"]
-    for table, keys in schema_for(model).items():
-        for key, spec in keys.items():
-            dotted = f"{table}.{key}" if table else key
-            default = ("file name" if key == "name" else "free / none") if spec.default is None \
-                else repr(spec.default)
-            lines.append(f"| `{dotted}` | {spec.type.__name__} | {default} | {spec.unit} | "
-                         f"{spec.allowed()} | {spec.doc} |")
-    return "\n".join(lines)
+    return key_table(schema_for(model), unset=lambda key, spec: "file name" if key == "name" else "free / none")
 
 
 # --------------------------------------------------------------------------- quadruped files

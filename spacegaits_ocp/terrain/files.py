@@ -56,7 +56,7 @@ import numpy as np
 from spacegaits_ocp.bodies import get_body
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.contact import Soil
-from spacegaits_ocp.problem import Key, _check_value
+from spacegaits_ocp.problem import Key, _check_value, key_table
 from spacegaits_ocp.terrain.path import (
     DEFAULT_SEGMENT_LENGTH,
     Ground,
@@ -341,16 +341,10 @@ def terrain_toml(spec: dict) -> str:
 
 def schema_markdown() -> str:
     """The README's table of terrain-file keys."""
-    lines = ["| key | type | default | unit | allowed | meaning |", "|---|---|---|---|---|---|"]
-    for table, keys in TERRAIN_SCHEMA.items():
-        for key, spec in keys.items():
-            dotted = f"{table}.{key}" if table else key
-            if table == "patches":
-                dotted = f"patches[].{key}"
-            default = "-" if spec.default is None else repr(spec.default)
-            allowed = spec.allowed() if spec.type is not list else f"a list of numbers [{spec.unit}]"
-            lines.append(f"| `{dotted}` | {spec.type.__name__} | {default} | {spec.unit} | {allowed} | {spec.doc} |")
-    return "\n".join(lines)
+    return key_table(
+        TERRAIN_SCHEMA,
+        dotted=lambda table, key: f"patches[].{key}" if table == "patches" else (f"{table}.{key}" if table else key),
+        allowed=lambda spec: spec.allowed() if spec.type is not list else f"a list of numbers [{spec.unit}]")
 
 
 __all__ = ["TERRAIN_SCHEMA", "load_terrain", "schema_markdown", "terrain_from_dict", "terrain_toml"]
