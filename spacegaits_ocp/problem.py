@@ -115,6 +115,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                     "after impact", lo=0.0),
         "touchdown_velocity_min": Key(float, 1e-3, "m/s", "swing foot's downward velocity at impact",
                                       lo=0.0),
+        "fixed_pose": Key(bool, False, doc="impose the seed's fixed double-support pose at impact: "
+                          "q = (a, -a, 0, 0, a), a = gait.pose_angle (torso upright, legs at rest length)"),
+        "pose_angle": Key(float, math.pi / 8, "rad", "leg angle a from the vertical in the fixed "
+                          "double-support pose (step length 2 l0 sin a)", lo=0.0, lo_open=True,
+                          hi=math.pi / 2),
     },
     "actuators": {
         "torque_max": Key(float, 300.0, "N m", "bound on |u1|, |u2| (hip torques)", lo=0.0, lo_open=True),

@@ -20,7 +20,9 @@ GRF unilateral and in the friction cone at every collocation point and at both
 ends of every interval (with that interval's input); swing foot at or above
 the ground (switchable); swing foot on the ground and moving down at t = T;
 impulse unilateral and in the cone; former stance foot lifting off; speed
-window L / T; leg deflection, torso angle, theta monotonic, input and time bounds.
+window L / T; leg deflection, torso angle, theta monotonic, input and time bounds;
+optionally (``gait.fixed_pose``) q(T) = the fixed double-support pose (5,), which
+replaces the touchdown-height equation (the pose implies it).
 """
 
 from __future__ import annotations
@@ -41,6 +43,12 @@ PHASE = "single_support"
 TORQUE_SCALE = 50.0
 #: IPOPT minimises OBJECTIVE_SCALE[cost] * cost: J2 and J3 are O(0.1), J1 O(1..100).
 OBJECTIVE_SCALE = {"J1": 1.0, "J2": 10.0, "J3": 10.0}
+
+
+def fixed_pose(angle: float) -> np.ndarray:
+    """The seed's double-support pose q (5,) at impact: q1 = a, q2 = -a, q3 = q4 = 0, q5 = a [rad, m]
+    (torso upright, both legs at rest length, symmetric about the hip; step length 2 l0 sin a)."""
+    return np.array([angle, -angle, 0.0, 0.0, angle])
 
 
 def robot_parameters(problem: Problem) -> BipedParameters:
@@ -161,7 +169,10 @@ class BipedGaitOCP:
         nlp.constraint("liftoff", lifted[1], gait["liftoff_velocity_min"], np.inf)
         kin = self.model.kinematics(x=xT, p=p)
         swing_T, swing_vT = kin["swing_foot"], kin["swing_foot_velocity"]
-        nlp.constraint("touchdown.height", swing_T[1], 0, 0)
+        if gait["fixed_pose"]:  # the seed's fixed double-support pose (it puts the swing foot on the ground)
+            nlp.constraint("pose.double_support", xT[:5] - fixed_pose(gait["pose_angle"]), 0, 0)
+        else:
+            nlp.constraint("touchdown.height", swing_T[1], 0, 0)
         nlp.constraint("touchdown.velocity", swing_vT[1], -np.inf, -gait["touchdown_velocity_min"])
         L = swing_T[0]
         nlp.constraint("speed.min", L - gait["speed_min"] * T, 0, np.inf)
@@ -198,7 +209,8 @@ class BipedGaitOCP:
     def default_shape(self) -> GuessShape:
         g = self.problem["gait"]
         st = self.problem["stiffness"]
-        T = float(np.clip(0.45, g["step_time_min"], g["step_time_max"]))
+        T = float(np.clip(self._pose_step_time(0.5 * (g["speed_min"] + g["speed_max"])) or 0.45,
+                          g["step_time_min"], g["step_time_max"]))
         return GuessShape(step_time=T, speed=0.5 * (g["speed_min"] + g["speed_max"]),
                           stiffness=st["value"])
 
@@ -211,7 +223,7 @@ class BipedGaitOCP:
             k = float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if hi > lo else lo
         else:
             k = st["value"]
-        return GuessShape(
+        shape = GuessShape(
             step_time=T,
             speed=float(rng.uniform(g["speed_min"], g["speed_max"])),
             stiffness=k,
@@ -219,6 +231,17 @@ class BipedGaitOCP:
             stance_compression=float(rng.uniform(0.0, 0.06)),
             torso_lean=float(rng.uniform(-0.15, 0.15)),
         )
+        if g["fixed_pose"]:
+            shape.step_time = float(np.clip(self._pose_step_time(shape.speed), g["step_time_min"],
+                                            g["step_time_max"]))
+        return shape
+
+    def _pose_step_time(self, speed: float) -> float | None:
+        """T [s] of the fixed pose's step length at ``speed`` [m/s] (None without a fixed pose)."""
+        g = self.problem["gait"]
+        if not g["fixed_pose"]:
+            return None
+        return 2 * self.params.leg_length * np.sin(g["pose_angle"]) / speed
 
     def guess_from_shape(self, shape: GuessShape) -> np.ndarray:
         """Decision vector of a symmetric analytic gait (legs swap angles over the step)."""
@@ -246,7 +269,10 @@ class BipedGaitOCP:
 
         N = self.grid.N
         U = np.zeros((4, N))
-        U[2, :] = par.total_mass * par.gravity - shape.stiffness * (-shape.stance_compression)
+        # Stance-leg motor: the weight less what the compressed spring carries, -k q3 with
+        # q3 = -c sin(pi s) at each interval's midpoint.
+        s_mid = (times["mesh"][:-1] + times["mesh"][1:]) / (2 * T)
+        U[2, :] = par.total_mass * par.gravity - shape.stiffness * shape.stance_compression * np.sin(np.pi * s_mid)
         U = np.clip(U, -self.problem["actuators"]["force_max"], self.problem["actuators"]["force_max"])
         Xmesh = state(times["mesh"])
         p = par.vector(shape.stiffness)
