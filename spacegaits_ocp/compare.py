@@ -264,12 +264,13 @@ def findings(by: dict) -> list[str]:
     seq = {c: by[(c, "zero")] for c in ("J1", "J2") if (c, "zero") in by and by[(c, "zero")].get("sequential_k") is not None}
     if len(seq) == 2:
         s1, s2 = seq["J1"], seq["J2"]
-        g1, g2 = 1 - s1["sequential_J"] / s1["J1"], 1 - s2["sequential_J"] / s2["J2"]
+        # relative gains, with round-off below 1e-12 shown as none
+        g1, g2 = (max(0.0, round(1 - s["sequential_J"] / s[c], 12)) for s, c in ((s1, "J1"), (s2, "J2")))
         holds = s1["sequential_k"] < 1.0 and g2 < 0.05
         out += [
             f"**(c) Sequentially (gait at k = 0, then only k), J1 keeps k = 0 and J2 gains almost nothing.** "
             f"{'Holds' if holds else 'Does not hold'}: for the J1 gait the best k is {s1['sequential_k']:.4g} N/m "
-            f"({100 * g1:.2g} % lower J1), for the J2 gait {s2['sequential_k']:.4g} N/m ({100 * g2:.2g} % lower J2); "
+            f"({100 * g1:.3g} % lower J1), for the J2 gait {s2['sequential_k']:.4g} N/m ({100 * g2:.3g} % lower J2); "
             f"jointly optimised, the same costs fall by {100 * (1 - by[('J1', 'free')]['J1'] / s1['J1']):.3g} % and "
             f"{100 * (1 - by[('J2', 'free')]['J2'] / s2['J2']):.3g} %."
             if ("J1", "free") in by and ("J2", "free") in by else
