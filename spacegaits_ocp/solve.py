@@ -323,6 +323,14 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int | No
         history.append(_history_entry(sol, res, report))
         _log(progress, _describe(sol, res, report))
     sol.solver = info()
+    reason = failure_reason(res, report)
+    return SolveReport(problem=problem, solution=sol, checks=report, success=not reason,
+                       reason=reason, history=history, starts=ms.log())
+
+
+def failure_reason(res: NLPResult, report: CheckReport) -> str:
+    """Empty when IPOPT succeeded and every check passed, else IPOPT's status and / or the
+    failed checks with their values and tolerances."""
     reasons = []
     if not res.success:
         reasons.append(f"IPOPT: {res.status}")
@@ -330,8 +338,7 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int | No
     if failed:
         reasons.append("failed checks: " + ", ".join(
             f"{n} ({report.checks[n].value:.3g} > {report.checks[n].tolerance:.3g})" for n in failed))
-    return SolveReport(problem=problem, solution=sol, checks=report, success=not reasons,
-                       reason="; ".join(reasons), history=history, starts=ms.log())
+    return "; ".join(reasons)
 
 
 def _history_entry(sol: Solution, res: NLPResult, report: CheckReport) -> dict:

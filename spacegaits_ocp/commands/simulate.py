@@ -7,8 +7,8 @@ positioning in flight, and -- unless ``--open-loop`` -- the seed's per-flight
 update of the touchdown angles and stance torques, an LQR on the linearised
 apex-to-apex map) on the terrain (default: the optimiser's flat rigid
 ground) for ``--strides`` strides or until a fall or a slip
-(:mod:`spacegaits_ocp.simulate.quadruped_hybrid`).  ``biped``: the HZD helper's
-closed-loop simulation (``spacegaits_ocp.simulate.biped_closed_loop.simulate_result_dir``).
+(:mod:`spacegaits_ocp.simulate.quadruped_hybrid`).  ``biped``: the
+closed-loop virtual-constraint simulation (:func:`~spacegaits_ocp.simulate.biped_closed_loop.simulate_result_dir`).
 
 Writes into ``--out`` (default ``RESULT_DIR/simulation/``): ``simulation.csv``,
 ``simulation.json`` (``strides_completed``, ``stopped_because``, ``duty_factor``
@@ -82,16 +82,12 @@ def run(args) -> int:
         if args.terrain is not None:
             raise InputError(SOURCE, "--terrain", args.terrain, "only for quadruped results (the biped walks "
                                                                 "on its own flat ground)")
-        from spacegaits_ocp.simulate import biped_closed_loop
+        from spacegaits_ocp.simulate.biped_closed_loop import simulate_result_dir
 
-        fn = getattr(biped_closed_loop, "simulate_result_dir", None)
-        if fn is None:
-            sys.stderr.write("spacegaits simulate: the biped closed-loop simulation is not available in this "
-                             "version (spacegaits_ocp.simulate.biped_closed_loop.simulate_result_dir)\n")
-            return 1
-        res = fn(result_dir, args.strides, out, _progress)  # the simulation.json dict
+        res = simulate_result_dir(result_dir, args.strides, out, _progress)  # the simulation.json dict
+        eig = res.get("poincare_eigenvalues") or []
         print(f"{res['steps_completed']}/{args.strides} steps, stopped: {res['stopped_because']}; "
-              f"|Poincare eigenvalues| max {res['poincare_eigenvalues'][0]} -> {out}")
+              f"|Poincare eigenvalues| max {eig[0] if eig else 'none (no periodic orbit found)'} -> {out}")
         return 0 if res["steps_completed"] == args.strides else 1
     if not model.startswith("quadruped"):
         raise InputError(str(result_dir / "summary.json"), "model", model,
