@@ -261,6 +261,9 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int | No
     progress : callable or None
         Receives one line per step.
     """
+    if problem.model != "biped" or problem["transcription"]["method"] != "collocation":
+        raise ValueError(f"solve_problem solves biped free-collocation problems, not {problem.model} / "
+                         f"{problem['transcription']['method']} (see commands.solve.BACKENDS)")
     model = model or build_biped()
     s = problem["solver"]
     starts = s["starts"] if starts is None else starts

@@ -9,8 +9,11 @@ import pytest
 from conftest import PROBLEM_DIR
 from spacegaits_ocp import cli
 from spacegaits_ocp.outputs import TRAJECTORY_COLUMNS, write_results
+from spacegaits_ocp.problem import load
 
-SHIPPED = sorted(p.stem for p in PROBLEM_DIR.glob("biped_*.toml"))
+#: The shipped free-collocation biped problems (the HZD ones are solved in test_hzd.py).
+SHIPPED = sorted(p.stem for p in PROBLEM_DIR.glob("biped_*.toml")
+                 if load(p)["transcription"]["method"] == "collocation")
 
 
 @pytest.mark.parametrize("name", SHIPPED)
