@@ -23,7 +23,8 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def main(argv: list[str]) -> int:
-    files = [Path(a) for a in argv] or sorted((ROOT / "problems").glob("biped_*.toml"))
+    files = [Path(a) for a in argv] or sorted(
+        p for p in (ROOT / "problems").glob("biped_*.toml") if load(p)["transcription"]["method"] == "collocation")
     model = build_biped()
     print(f"{'problem':22s} {'ok':>3s} {'build s':>8s} {'iters':>6s} {'IPOPT s':>8s} {'f-eval %':>9s} "
           f"{'meshes':>14s} {'total s':>8s}  cost")
