@@ -18,6 +18,7 @@ COMMAND_MODULES = [
     "solve",
     "compare",
     "sweep",
+    "study",
     "classify",
     "contact",
     "simulate",

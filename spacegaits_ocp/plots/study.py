@@ -1,0 +1,90 @@
+"""Plots of the seed's biped study (:mod:`spacegaits_ocp.study`): Fig. 2 (cost at fixed k,
+normalised by k = 0, joint optima as triangles), the J3 weight gamma, the fixed pose."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from spacegaits_ocp.plots.style import new_figure, save_figure
+
+COLOURS = {"J1": "tab:blue", "J2": "tab:orange", "J3": "tab:green"}
+
+
+def plot_fig2(curves, path: Path) -> Path:
+    """J / J(k = 0) against the fixed k [N/m] for each cost (log y); failed cases hollow;
+    the jointly optimised k and its cost as a triangle (the seed's Fig. 2)."""
+    fig, axes = new_figure(1, 1, width=6.5, height=4.0)
+    ax = axes[0, 0]
+    for c in curves:
+        col = COLOURS.get(c.cost, "k")
+        ok = c.success & np.isfinite(c.J)
+        ax.plot(c.k[ok], c.normalised[ok], "o-", color=col, ms=4, lw=1.2, label=f"{c.cost} at fixed k")
+        bad = ~c.success & np.isfinite(c.J)
+        if bad.any():
+            ax.plot(c.k[bad], c.normalised[bad], "o", mfc="none", color=col, ms=6)
+        if c.joint_k is not None:
+            ax.plot([c.joint_k], [c.joint_normalised], "^", color=col, mec="k", ms=9,
+                    label=f"{c.cost} joint optimum (k = {c.joint_k:.0f} N/m)")
+    ax.set_yscale("log")
+    ax.set_xlabel("fixed leg stiffness k [N/m]")
+    ax.set_ylabel("J / J(k = 0)")
+    ax.set_title("Optimal cost at fixed stiffness (seed 000, Fig. 2); hollow: failed case", fontsize=9)
+    ax.grid(True, which="both", lw=0.3)
+    ax.legend(fontsize=7)
+    return save_figure(fig, path)
+
+
+def plot_gamma(points, cold, optima, path: Path) -> Path:
+    """J1, J2, the share gamma J1 / J3 and k_opt against gamma (log x); cold-start solves
+    hollow; the J1- and J2-optimal gaits as horizontal references."""
+    fig, axes = new_figure(2, 2, width=10.0, height=6.0, sharex=True)
+    pts = sorted((p for p in points if p.success), key=lambda p: p.gamma)
+    g = np.array([p.gamma for p in pts])
+    panels = [("J1", axes[0, 0], lambda p: p.J1, True), ("J2", axes[0, 1], lambda p: p.J2, True),
+              ("share gamma J1 / J3", axes[1, 0], lambda p: p.share_J1, False),
+              ("k_opt [N/m]", axes[1, 1], lambda p: p.k, False)]
+    for name, ax, f, log in panels:
+        ax.plot(g, [f(p) for p in pts], "o-", color="tab:green", label="J3 optimum (continuation)")
+        cg = sorted(cold, key=lambda p: p.gamma)
+        if cg:
+            ax.plot([p.gamma for p in cg], [f(p) for p in cg], "s", mfc="none", color="0.4",
+                    label="cold starts only")
+        ref = {"J1": "J1", "J2": "J2"}.get(name)
+        for cost, ls in (("J1", "--"), ("J2", ":")):
+            o = optima.get((cost, "free"))
+            if o is None:
+                continue
+            val = o.J[ref] if ref else (o.k if name.startswith("k_opt") else None)
+            if val is not None:
+                ax.axhline(val, ls=ls, color="0.3", lw=0.9, label=f"{cost}-optimal gait")
+        if log:
+            ax.set_yscale("log")
+        if name.startswith("share"):
+            ax.axhline(0.5, color="0.7", lw=0.8)
+        ax.axvline(0.0032, color="tab:red", lw=0.8, alpha=0.6)
+        ax.set_xscale("log")
+        ax.set_ylabel(name)
+        ax.grid(True, which="both", lw=0.3)
+    axes[0, 0].legend(fontsize=7)
+    for ax in axes[1]:
+        ax.set_xlabel("gamma (red: the seed's 0.0032)")
+    return save_figure(fig, path)
+
+
+def plot_pose(rows, path: Path) -> Path:
+    """Cost with the fixed double-support pose over the unconstrained k-free cost, beside the seed's."""
+    fig, axes = new_figure(1, 1, width=5.0, height=3.5)
+    ax = axes[0, 0]
+    x = np.arange(len(rows))
+    ax.bar(x - 0.18, [1 + r.increase for r in rows], 0.36, color="tab:blue", label="this project")
+    ax.bar(x + 0.18, [1 + (r.seed_increase or 0.0) for r in rows], 0.36, color="0.6", label="seed 000")
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.axhspan(1.5, 1.8, color="tab:red", alpha=0.1, label="seed: +50 to +80 %")
+    ax.set_xticks(x, [r.cost for r in rows])
+    ax.set_ylabel("J(fixed pose) / J(k free)")
+    ax.set_title("Fixed double-support pose, k free", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(True, axis="y", lw=0.3)
+    return save_figure(fig, path)

@@ -1,0 +1,263 @@
+"""The seed's study (spacegaits_ocp.study): tables and findings on synthetic sweep data,
+the continuation order, and the fixed double-support pose constraint on a coarse solve."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+from conftest import PROBLEM_DIR, ROOT
+
+from spacegaits_ocp import study
+from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.problem import from_dict, load
+from spacegaits_ocp.sweep import write_csv
+from spacegaits_ocp.transcription.biped_gait import fixed_pose
+
+#: A coarse mesh: seconds per solve (not accurate enough for the checks to pass).
+COARSE = {"transcription.intervals": 10, "transcription.degree": 3, "checks.max_refinements": 0}
+
+
+def _comparison(path, rows):
+    cols = ["cost", "stiffness", "success", "J1", "J2", "J3", "k"]
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+
+
+def _sweep_rows():
+    """J1 falls from 100 (k = 0) to a minimum 2 at k = 2000; J2 is flat; one failed case."""
+    rows = []
+    i = 0
+    for k in (0.0, 1000.0, 2000.0, 3000.0):
+        for cost, J in (("J1", {0.0: 100.0, 1000.0: 10.0, 2000.0: 2.0, 3000.0: 4.0}[k]),
+                        ("J2", {0.0: 0.05, 1000.0: 0.045, 2000.0: 0.04, 3000.0: 0.001}[k])):
+            failed = cost == "J2" and k == 3000.0  # the lowest J2, but it failed its checks
+            rows.append({"case": i, "stiffness.value": k, "cost": cost, "success": not failed,
+                         "status": "Solve_Succeeded", "reason": "failed checks: reintegration" if failed else "",
+                         "J1": J if cost == "J1" else 50.0, "J2": J if cost == "J2" else 0.1, "J3": 1.0})
+            i += 1
+    return rows
+
+
+def _optima():
+    return {("J1", "zero"): study.Optimum("J1", "zero", True, {"J1": 120.0, "J2": 1, "J3": 1}, 0.0),
+            ("J1", "free"): study.Optimum("J1", "free", True, {"J1": 1.9, "J2": 1, "J3": 1}, 2200.0),
+            ("J2", "zero"): study.Optimum("J2", "zero", True, {"J1": 1, "J2": 0.04, "J3": 1}, 0.0),
+            ("J2", "free"): study.Optimum("J2", "free", True, {"J1": 1, "J2": 0.035, "J3": 1}, 500.0)}
+
+
+# --------------------------------------------------------------------------- Fig. 2 table
+def test_sweep_csv_is_read_back_with_types(tmp_path):
+    rows = _sweep_rows()
+    write_csv(rows, tmp_path / "sweep.csv")  # the sweep's own writer
+    back = study.read_rows(tmp_path / "sweep.csv")
+    assert len(back) == len(rows)
+    assert back[0]["stiffness.value"] == 0.0 and back[0]["success"] is True and back[0]["reason"] is None
+    assert back[-1]["success"] is False and back[-1]["J2"] == pytest.approx(0.001)
+
+
+def test_fig2_normalises_by_the_lowest_successful_k0_cost_and_marks_the_joint_optimum():
+    curves = {c.cost: c for c in study.fig2_curves(_sweep_rows(), _optima(), costs=("J1", "J2"))}
+    j1, j2 = curves["J1"], curves["J2"]
+    # J1: the sweep's k = 0 (100) beats comparison.csv's (120); J2: comparison's 0.04 beats 0.05.
+    assert j1.reference == 100.0 and j1.reference_source == "this sweep"
+    assert j2.reference == 0.04 and j2.reference_source == "comparison.csv"
+    np.testing.assert_allclose(j1.normalised, [1.0, 0.1, 0.02, 0.04])
+    assert j1.joint_k == 2200.0 and j1.joint_normalised == pytest.approx(0.019)
+    # the failed J2 case at 3000 is not the minimum although its cost is lowest
+    assert j2.best_index == 2 and not j2.success[3]
+    assert j1.least_cost_bracket == (1000.0, 3000.0)
+    # within 10 % of the minimum 2: only k = 2000 (4 is 100 % above), widened by its neighbours
+    assert j1.least_cost_region() == (1000.0, 3000.0)
+    # within 150 %: 2000 and 3000, widened to [1000, 3000] (3000 is the end of the grid)
+    assert j1.least_cost_region(1.5) == (1000.0, 3000.0)
+    # within 500 %: 10 at k = 1000 too, widened to the k = 0 end
+    assert j1.least_cost_region(5.0) == (0.0, 3000.0)
+    # log-linear interpolation between k = 2000 (2) and 3000 (4) at 2200: 2 * 2 ** 0.2
+    assert j1.curve_at(2200.0) == pytest.approx(2 * 2 ** 0.2)
+    assert j1.curve_at(5000.0) is None
+
+
+def test_fig2_findings_state_whether_the_joint_k_is_in_the_least_cost_region():
+    curves = study.fig2_curves(_sweep_rows(), _optima(), costs=("J1", "J2"))
+    text = study.fig2_markdown(curves, ["J2 k = 3000: failed checks"])
+    j1, j2 = study.fig2_findings(curves)
+    assert "lies in the least-cost region" in j1 and "1.053 times the joint optimum" in j1 and "x10 (k = 0 -> 1000 N/m)" in j1
+    # J2's joint k = 500 is outside [1000, 3000] around the grid minimum at 2000
+    assert "does NOT lie" in j2
+    assert "| 2000 | 2 | 0.02 | 0.04 | 1 |" in text
+    assert "| 3000 | 4 | 0.04 | (0.001) | (0.025) |" in text  # the failed case in parentheses
+    assert "J2 k = 3000: failed checks" in text
+
+
+def test_fig2_keeps_the_lower_optimum_of_two_sources():
+    rows = _sweep_rows() + [{"cost": "J1", "stiffness.value": 1000.0, "success": True, "J1": 5.0,
+                             "J2": 1.0, "J3": 1.0, "source": "continuation"},
+                            {"cost": "J1", "stiffness.value": 2000.0, "success": True, "J1": 3.0,
+                             "J2": 1.0, "J3": 1.0, "source": "continuation"}]
+    (j1,) = study.fig2_curves(rows, _optima(), costs=("J1",))
+    assert j1.J[1] == 5.0 and j1.source[1] == "continuation"
+    assert j1.J[2] == 2.0 and j1.source[2] == "sweep"
+    np.testing.assert_allclose(j1.by_source["continuation"][1:3], [5.0, 3.0])
+
+
+def test_fig2_without_a_successful_k0_case_is_an_error():
+    rows = [r for r in _sweep_rows() if r["stiffness.value"] > 0]
+    with pytest.raises(ValueError, match="k = 0"):
+        study.fig2_curves(rows, {}, costs=("J1",))
+
+
+def test_continuation_starts_at_the_grid_k_nearest_to_the_joint_optimum_and_walks_outwards():
+    grid = (0.0, 3000.0, 1000.0, 2000.0, 4000.0)
+    assert study.anchor_stiffness(grid, 2300.0) == 2000.0
+    assert study.anchor_stiffness(grid, None) == 2000.0
+    order = study.continuation_order(grid, 2000.0)
+    assert order == [(2000.0, None), (3000.0, 2000.0), (4000.0, 3000.0), (1000.0, 2000.0), (0.0, 1000.0)]
+    # every k once, every neighbour solved before the k that starts from it
+    seen = set()
+    for k, nb in order:
+        assert nb is None or nb in seen
+        seen.add(k)
+    assert seen == set(grid)
+
+
+def test_fig2_plot_is_written(tmp_path):
+    from spacegaits_ocp.plots.study import plot_fig2
+
+    path = plot_fig2(study.fig2_curves(_sweep_rows(), _optima(), costs=("J1", "J2")), tmp_path / "f.png")
+    assert path.stat().st_size > 5000
+
+
+# --------------------------------------------------------------------------- gamma and pose tables
+def _points():
+    # share gamma J1 / J3: 0.2, 0.4, 0.7 (and a failed point)
+    return [study.GammaPoint(0.001, 20.0, 0.08, 0.001 * 20.0 + 0.08, 1000.0, True),
+            study.GammaPoint(0.003, 10.0, 0.045, 0.003 * 10 + 0.045, 2000.0, True),
+            study.GammaPoint(0.005, 14.0, 0.03, 0.005 * 14 + 0.03, 4000.0, True),
+            study.GammaPoint(0.01, 1.0, 0.5, 0.51, 3000.0, False)]
+
+
+def test_gamma_share_regimes_and_the_equal_share_crossing():
+    p = _points()
+    assert p[0].share_J1 == pytest.approx(0.2) and p[0].regime == "J2 dominates"
+    assert p[1].share_J1 == pytest.approx(0.4) and p[1].regime == "mixed"
+    assert p[2].share_J1 == pytest.approx(0.7) and p[2].regime == "J1 dominates"
+    # linear in log gamma between (0.003, 0.4) and (0.005, 0.7): a third of the way
+    assert study.equal_share_gamma(p) == pytest.approx(0.003 * (0.005 / 0.003) ** (1 / 3))
+    # the failed point at 0.01 is ignored
+    assert study.equal_share_gamma(p[:2]) is None
+
+
+def test_gamma_markdown_reports_shares_ranges_and_cold_start_local_optima():
+    p = _points()
+    cold = {0.003: study.GammaPoint(0.003, 300.0, 0.05, 0.95, 0.0, True)}
+    text = study.gamma_markdown(p, cold, _optima())
+    assert "| 0.003 | 10 | 0.045 | 0.075 | 40 % | mixed | 2000 |" in text
+    assert "Equal contributions at gamma = 0.003557" in text
+    assert "k_opt 1000 to 4000 N/m" in text  # the failed point (3000 at 0.01) is not in the ranges
+    assert "12.7 times higher at gamma = 0.003" in text
+
+
+def test_pose_rows_give_the_increase_beside_the_seed():
+    summaries = {"J1": {"costs": {"J1": 2.85}, "design": {"k": 3000.0}, "success": True,
+                        "gait": {"step_length": 0.765, "step_time": 0.92}},
+                 "J2": {"costs": {"J2": 0.03}, "design": {"k": 100.0}, "success": True, "gait": {}}}
+    rows = {r.cost: r for r in study.pose_rows(summaries, _optima())}
+    assert rows["J1"].increase == pytest.approx(0.5) and rows["J1"].seed_increase == pytest.approx(13.81 / 7.587 - 1)
+    assert rows["J2"].increase == pytest.approx(0.03 / 0.035 - 1)
+    text = study.pose_markdown(list(rows.values()), summaries, np.pi / 8)
+    assert "| J1 | 1.9 | 2.85 | +50 % |" in text and "+82 %" in text
+    assert "**J1:** 1.9 -> 2.85 (+50 %): holds" in text
+    assert "does NOT hold" in text  # J2 fell
+
+
+def test_missing_results_are_an_input_error(tmp_path):
+    with pytest.raises(InputError):
+        study.read_rows(tmp_path / "nothing.csv")
+    with pytest.raises(InputError, match="part"):
+        study.run("fig3", tmp_path)
+    with pytest.raises(InputError, match="comparison.csv"):  # no `spacegaits compare` results
+        study.run("pose", tmp_path, solve=False)
+    _comparison(tmp_path / "comparison.csv", [
+        {"cost": "J1", "stiffness": "free", "success": True, "J1": 0.5, "J2": 0.09, "J3": 0.09, "k": 4400.0}])
+    with pytest.raises(InputError, match="cases"):  # nothing solved yet
+        study.run("gamma", tmp_path, solve=False)
+
+
+# --------------------------------------------------------------------------- fixed pose constraint
+def test_pose_keys_default_off_and_are_validated():
+    prob = load(PROBLEM_DIR / "biped_J1_k0.toml")
+    assert prob["gait"]["fixed_pose"] is False and prob["gait"]["pose_angle"] == pytest.approx(np.pi / 8)
+    with pytest.raises(InputError, match="gait.pose_angle"):
+        from_dict({"gait": {"pose_angle": 2.0}})
+    shipped = load(PROBLEM_DIR / "study_pose_J1_kfree.toml")
+    assert shipped["gait"]["fixed_pose"] is True and shipped["stiffness"]["mode"] == "free"
+    np.testing.assert_allclose(fixed_pose(0.3), [0.3, -0.3, 0.0, 0.0, 0.3])
+
+
+def test_fixed_pose_holds_at_the_solution_of_a_coarse_solve():
+    from spacegaits_ocp.solve import solve_problem
+
+    prob = load(PROBLEM_DIR / "study_pose_J1_kfree.toml").with_changes({**COARSE, "solver.starts": 1})
+    rep = solve_problem(prob, progress=None)
+    sol = rep.solution
+    assert sol.solver.success, sol.solver.status
+    a = prob["gait"]["pose_angle"]
+    np.testing.assert_allclose(sol.X[:5, -1], fixed_pose(a), atol=1e-8)
+    # relabelled through the impact: the mirrored pose at t = 0
+    np.testing.assert_allclose(sol.X[:5, 0], [-a, a, 0.0, 0.0, -a], atol=1e-8)
+    # the pose puts the swing foot on the ground, one pose step length ahead
+    assert sol.step_length == pytest.approx(2 * prob["robot"]["leg_length"] * np.sin(a), abs=1e-8)
+    # without the key the same coarse problem ends elsewhere
+    free = solve_problem(prob.with_changes({"gait.fixed_pose": False}), progress=None).solution
+    assert np.max(np.abs(free.X[:5, -1] - fixed_pose(a))) > 1e-3
+
+
+# --------------------------------------------------------------------------- the study commands (coarse)
+def test_gamma_continuation_and_pose_commands_write_their_tables(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    _comparison(tmp_path / "comparison.csv", [
+        {"cost": "J1", "stiffness": "free", "success": True, "J1": 0.5, "J2": 0.09, "J3": 0.09, "k": 4400.0},
+        {"cost": "J2", "stiffness": "free", "success": True, "J1": 26.0, "J2": 0.005, "J3": 0.09, "k": 2500.0}])
+    monkeypatch.setattr(study, "GAMMA_STARTS", 1)
+    points = study.run_gamma(tmp_path, values=(0.002, 0.006), changes=COARSE, progress=None)
+    assert [p.gamma for p in points] == [0.002, 0.006]
+    for p in points:
+        assert p.J3 == pytest.approx(p.gamma * p.J1 + p.J2, rel=1e-6)
+        info = json.loads((tmp_path / "gamma_cases" / f"gamma={p.gamma:g}" / "study_case.json").read_text())
+        assert info["also_from"] >= 1  # the descending pass starts from the ascending optimum
+    text = (tmp_path / "gamma.md").read_text()
+    assert "| 0.002 |" in text and "| 0.006 |" in text and (tmp_path / "gamma.png").is_file()
+    # read back, not solved again
+    again = study.run_gamma(tmp_path, values=(0.002, 0.006), changes=COARSE, progress=None)
+    assert [p.J3 for p in again] == [p.J3 for p in points]
+    rows = study.run_pose(tmp_path, changes={**COARSE, "solver.starts": 1}, progress=None)
+    assert {r.cost for r in rows} == {"J1", "J2"}
+    assert "| J1 |" in (tmp_path / "pose.md").read_text() and (tmp_path / "pose.csv").is_file()
+
+
+def test_fig2_chain_solves_each_k_once_from_its_neighbour(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setattr(study, "FIG2_ANCHOR_STARTS", 1)
+    rows = study.fig2_chain("J1", str(tmp_path), 1900.0, grid=(0.0, 2000.0, 4000.0), changes=COARSE)
+    assert [r["stiffness.value"] for r in rows] == [2000.0, 4000.0, 0.0]
+    for r in rows[1:]:
+        info = json.loads((tmp_path / "fig2_cases" / "J1" / f"k={r['stiffness.value']:g}" / "study_case.json").read_text())
+        assert info["also_from"] == 1
+    assert all(r["source"] == "continuation" for r in rows)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("part", study.PARTS)
+def test_study_part_regenerates_from_the_problem_files(part, tmp_path, monkeypatch):
+    """The full study part (tens of minutes): needs comparison.csv from `spacegaits compare`."""
+    import shutil
+
+    monkeypatch.chdir(ROOT)
+    shutil.copy(ROOT / "results" / "biped" / "comparison.csv", tmp_path / "comparison.csv")
+    out = study.run(part, tmp_path, workers=1, progress=None)
+    assert (tmp_path / f"{part}.md").is_file() and (tmp_path / f"{part}.png").is_file()
+    assert out
