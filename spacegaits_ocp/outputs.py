@@ -185,8 +185,12 @@ def solve_and_write(prob, out: Path, starts=None, workers=None, seed=None, plots
 
     report = solve_problem(prob, starts=starts, workers=workers, seed=seed, progress=progress)
     summary = write_results(report, out, plots=plots)
+    return biped_outcome(prob, report, summary, out, f"{summary['transcription']['intervals']} intervals")
+
+
+def biped_outcome(prob, report, summary: dict, out: Path, detail: str) -> SolveOutcome:
+    """The SolveOutcome of a biped solve: verdict, every cost, k, ``detail``, where the files are."""
     costs = ", ".join(f"{k} = {v:.6g}" for k, v in summary["costs"].items())
     verdict = "success" if report.success else f"FAILED ({report.reason})"
-    line = (f"{prob.name}: {verdict}; {costs}; k = {summary['design']['k']:.1f} N/m; "
-            f"{summary['transcription']['intervals']} intervals; results in {out}/")
+    line = f"{prob.name}: {verdict}; {costs}; k = {summary['design']['k']:.1f} N/m; {detail}; results in {out}/"
     return SolveOutcome(report.success, summary, line)

@@ -300,19 +300,25 @@ def _check_consistency(source: str, values: dict) -> None:
                          f"< robot.leg_length = {values['robot']['leg_length']:g} m")
 
 
-def load(path: str | Path) -> Problem:
-    """Read and validate a problem file."""
+def read_toml(path: str | Path, kind: str) -> dict:
+    """The parsed TOML of a ``kind`` file ("problem", "terrain"); a missing file, bad syntax or
+    encoding raises InputError naming the file."""
     path = Path(path)
     source = str(path)
     if not path.is_file():
-        raise InputError(source, "file", str(path), "an existing TOML problem file")
+        raise InputError(source, "file", str(path), f"an existing TOML {kind} file")
     try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as err:
         raise InputError(source, "TOML syntax", str(err), "valid TOML (https://toml.io)") from None
     except UnicodeDecodeError:
         raise InputError(source, "encoding", "not UTF-8", "a UTF-8 text file") from None
-    return from_dict(raw, source=source, default_name=path.stem)
+
+
+def load(path: str | Path) -> Problem:
+    """Read and validate a problem file."""
+    path = Path(path)
+    return from_dict(read_toml(path, "problem"), source=str(path), default_name=path.stem)
 
 
 def key_table(schema: dict[str, dict[str, Key]], dotted=None, unset=None, allowed=None) -> str:

@@ -34,7 +34,7 @@ from scipy.integrate import simpson, solve_ivp
 from spacegaits_ocp.analysis.checks import Check, CheckReport
 from spacegaits_ocp.models.biped import RELABEL, BipedModel, build_biped
 from spacegaits_ocp.models.biped_hzd import BipedHZDModel, build_biped_hzd
-from spacegaits_ocp.outputs import SolveOutcome, _clean, write_results
+from spacegaits_ocp.outputs import SolveOutcome, _clean, biped_outcome, write_results
 from spacegaits_ocp.problem import Problem
 from spacegaits_ocp.simulate.biped_closed_loop import ClosedLoop, VirtualConstraints
 from spacegaits_ocp.simulate.reintegrate import integrate_passive
@@ -422,8 +422,4 @@ def solve_and_write(prob, out: Path, starts=None, workers=None, seed=None, plots
     starts run in this process)."""
     report = solve_hzd_problem(prob, starts=starts, seed=seed, progress=progress)
     summary = write_hzd_results(report, out, plots=plots)
-    costs = ", ".join(f"{k} = {v:.6g}" for k, v in summary["costs"].items())
-    verdict = "success" if report.success else f"FAILED ({report.reason})"
-    line = (f"{prob.name}: {verdict}; {costs}; k = {summary['design']['k']:.1f} N/m; "
-            f"delta_zero^2 = {summary['delta_zero_sq']:.4f}; results in {out}/")
-    return SolveOutcome(report.success, summary, line)
+    return biped_outcome(prob, report, summary, out, f"delta_zero^2 = {summary['delta_zero_sq']:.4f}")

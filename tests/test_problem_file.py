@@ -22,6 +22,17 @@ def run_solve(path, capsys, out):
     code = cli.main(["solve", str(path), "--out", str(out)])
     return code, capsys.readouterr().err
 
+def assert_one_line_error(code, err, path, key, value_text, allowed_text, out):
+    """Exit code 2, one line naming the file, key, value and what is allowed, nothing written."""
+    assert code == 2, err
+    lines = [ln for ln in err.strip().splitlines() if ln]
+    assert len(lines) == 1, err
+    msg = lines[0]
+    assert str(path) in msg and key in msg and allowed_text in msg and value_text in msg, msg
+    assert "Traceback" not in err
+    assert not out.exists(), "nothing is written on bad input"
+
+
 
 @pytest.mark.parametrize("text, key, value_text, allowed_text", [
     ("cost = \"J1\"\n[gait\nspeed_min = 1", "TOML syntax", "", "valid TOML"),
@@ -42,14 +53,7 @@ def run_solve(path, capsys, out):
 def test_bad_problem_file_exits_2_with_a_clear_message(tmp_path, capsys, text, key, value_text, allowed_text):
     path = write(tmp_path, text)
     out = tmp_path / "out"
-    code, err = run_solve(path, capsys, out)
-    assert code == 2
-    lines = [ln for ln in err.strip().splitlines() if ln]
-    assert len(lines) == 1, err
-    msg = lines[0]
-    assert str(path) in msg and key in msg and allowed_text in msg and value_text in msg, msg
-    assert "Traceback" not in err
-    assert not out.exists(), "nothing is written on bad input"
+    assert_one_line_error(*run_solve(path, capsys, out), path, key, value_text, allowed_text, out)
 
 
 def test_missing_file_exits_2(tmp_path, capsys):
@@ -123,14 +127,7 @@ QUAD = 'model = "quadruped_sagittal"\n'
 def test_bad_quadruped_file_exits_2_with_a_clear_message(tmp_path, capsys, text, key, value_text, allowed_text):
     path = write(tmp_path, text)
     out = tmp_path / "out"
-    code, err = run_solve(path, capsys, out)
-    assert code == 2, err
-    lines = [ln for ln in err.strip().splitlines() if ln]
-    assert len(lines) == 1, err
-    msg = lines[0]
-    assert str(path) in msg and key in msg and allowed_text in msg and value_text in msg, msg
-    assert "Traceback" not in err
-    assert not out.exists(), "nothing is written on bad input"
+    assert_one_line_error(*run_solve(path, capsys, out), path, key, value_text, allowed_text, out)
 
 
 @pytest.mark.parametrize("path", QUADRUPED_PROBLEMS, ids=[p.stem for p in QUADRUPED_PROBLEMS])

@@ -48,7 +48,6 @@ Format (a 2D path; ``kind = "area"`` adds ``width``, ``cell_width`` and ``[later
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -56,7 +55,7 @@ import numpy as np
 from spacegaits_ocp.bodies import get_body
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.contact import Soil
-from spacegaits_ocp.problem import Key, _check_value, key_table
+from spacegaits_ocp.problem import Key, _check_value, key_table, read_toml
 from spacegaits_ocp.terrain.path import (
     DEFAULT_SEGMENT_LENGTH,
     Ground,
@@ -296,16 +295,7 @@ def terrain_from_dict(raw: dict, source: str = "<terrain>", default_name: str = 
 def load_terrain(path):
     """Read and validate a terrain file (TerrainPath or TerrainArea)."""
     path = Path(path)
-    source = str(path)
-    if not path.is_file():
-        raise InputError(source, "file", str(path), "an existing TOML terrain file")
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as err:
-        raise InputError(source, "TOML syntax", str(err), "valid TOML (https://toml.io)") from None
-    except UnicodeDecodeError:
-        raise InputError(source, "encoding", "not UTF-8", "a UTF-8 text file") from None
-    return terrain_from_dict(raw, source=source, default_name=path.stem)
+    return terrain_from_dict(read_toml(path, "terrain"), source=str(path), default_name=path.stem)
 
 
 # --------------------------------------------------------------------------- writing
