@@ -135,3 +135,13 @@ def test_biped_nlp_derivatives_with_and_without_the_compiled_kernel():
         a, b = out[0][name], out[1][name]
         scale = max(1.0, abs(a).max())
         assert abs(a - b).max() <= 1e-11 * scale, name
+
+
+def test_an_unusable_cache_falls_back_to_the_sx_function(tmp_path, monkeypatch):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    monkeypatch.setenv(kernels.CACHE_ENV, str(blocker))
+    F = _nonlinear_interval()
+    with pytest.warns(RuntimeWarning, match="compiled kernel"):
+        G, info = kernels.compiled_kernel(F)
+    assert G is F and info.path is None

@@ -33,6 +33,7 @@ import shutil
 import subprocess
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -146,18 +147,25 @@ def compiled_kernel(F: ca.Function) -> tuple[ca.Function, KernelInfo]:
     if not compiler_available():
         return F, KernelInfo(None, False, 0.0)
     directory = cache_dir()
-    directory.mkdir(parents=True, exist_ok=True)
     path = directory / f"{F.name()}_{_library_key(F)}.so"
     t0 = time.perf_counter()
     built = False
-    if not path.is_file():
-        with open(directory / (path.name + ".lock"), "w") as lock:
-            fcntl.flock(lock, fcntl.LOCK_EX)
-            try:
-                if not path.is_file():
-                    build_library(F, path)
-                    built = True
-            finally:
-                fcntl.flock(lock, fcntl.LOCK_UN)
-    ext = ca.external(F.name(), str(path), EXTERNAL_OPTIONS)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        if not path.is_file():
+            with open(directory / (path.name + ".lock"), "w") as lock:
+                fcntl.flock(lock, fcntl.LOCK_EX)
+                try:
+                    if not path.is_file():
+                        build_library(F, path)
+                        built = True
+                finally:
+                    fcntl.flock(lock, fcntl.LOCK_UN)
+        ext = ca.external(F.name(), str(path), EXTERNAL_OPTIONS)
+    except (OSError, subprocess.CalledProcessError, RuntimeError) as err:
+        # An unwritable cache, a failed compile or an unloadable library: the SX Function
+        # computes the same values, only slower.
+        warnings.warn(f"compiled kernel of {F.name()} unavailable ({type(err).__name__}: {err}); "
+                      "using the SX Function", RuntimeWarning, stacklevel=2)
+        return F, KernelInfo(None, False, 0.0)
     return ext, KernelInfo(path, built, time.perf_counter() - t0 if built else 0.0)
