@@ -95,3 +95,14 @@ def test_case_problem_is_validated_and_named():
     (case,) = cases([Setting("stiffness.value", (250.0,))])
     prob = case_problem(base, case)
     assert prob["stiffness"]["value"] == 250.0 and prob.name.startswith("biped_J1_k0__case_000")
+
+
+def test_the_dask_executor_gives_the_local_results(tmp_path):
+    pytest.importorskip("distributed")
+    base = load(BASE).with_changes(QUICK)
+    settings = [Setting("stiffness.value", (0.0, 800.0))]
+    local = run_sweep(base, settings, tmp_path / "local")
+    dask = run_sweep(base, settings, tmp_path / "dask", workers=2, executor="dask")
+    assert [r["case"] for r in dask.rows] == [0, 1]
+    for a, b in zip(local.rows, dask.rows):
+        assert b["J1"] == pytest.approx(a["J1"], rel=1e-9) and b["status"] == a["status"]
