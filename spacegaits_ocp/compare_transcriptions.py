@@ -28,6 +28,8 @@ import sys
 import time
 from pathlib import Path
 
+from spacegaits_ocp.compare import SEED_TABLE_II
+
 ROOT = Path(__file__).resolve().parent.parent
 CASES = [(c, k) for c in ("J1", "J2", "J3") for k in ("k0", "kfree")]
 
@@ -121,8 +123,9 @@ def markdown(rows: list[dict], steps: int) -> str:
          "workers and mesh refinement; HZD: this run, starts in series)."),
         "",
         ("| cost | k | free J | free k [N/m] | free solve [s] | free max abs eig | free steps | "
-         "HZD J | HZD k [N/m] | HZD solve [s] (per start) | delta_zero^2 | simulated | HZD steps | HZD / free |"),
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+         "HZD J | HZD k [N/m] | HZD solve [s] (per start) | delta_zero^2 | simulated | HZD steps | HZD / free "
+         "| seed J (HZD, fmincon) |"),
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         f, h = r.get("free"), r["hzd"]
@@ -137,7 +140,7 @@ def markdown(rows: list[dict], steps: int) -> str:
             f"{_f(h['cost_value'])} | {_f(h['k'], '{:.0f}')} | {h['solve_time_s']:.1f} ({h['per_start_s']:.2f}) | "
             f"{h['delta_zero_sq']:.5f} | {_f(hs['delta_zero_sq_simulated'], '{:.5f}')} | "
             f"{_steps_cell(hs)} | "
-            f"{_f(ratio, '{:.3g}')} |")
+            f"{_f(ratio, '{:.3g}')} | {SEED_TABLE_II[(r['cost'], r['stiffness'])]:g} |")
     lower = [r for r in rows if r.get("free") and r["hzd"]["cost_value"] < r["free"]["cost_value"]]
     lines += ["", "## Free collocation is a relaxation of the HZD family", ""]
     if not lower:

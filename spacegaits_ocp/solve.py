@@ -229,7 +229,7 @@ class _Tally:
     fun: float = 0.0
     iterations: int = 0
 
-    def add(self, res: "NLPResult | MultistartResult", build: float = 0.0) -> None:
+    def add(self, res: NLPResult | MultistartResult, build: float = 0.0) -> None:
         """Count one solve, or every start of a multistart (and its build time)."""
         if isinstance(res, MultistartResult):
             build += res.build_time
