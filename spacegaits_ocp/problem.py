@@ -360,7 +360,6 @@ SOIL_NAMES = ("rigid", "seed_demo", "custom")
 def _quadruped_schema(model: str) -> dict[str, dict[str, Key]]:
     """Problem-file keys of a quadruped model (seed 001 Table 3 and eq. 22-25 defaults)."""
     coronal = model == "quadruped_coronal"
-    plane = "coronal" if coronal else "sagittal"
     return {
         "": {
             "name": Key(str, None, doc="problem name (default: the file name)", optional=True),

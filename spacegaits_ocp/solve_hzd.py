@@ -31,13 +31,18 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import simpson, solve_ivp
 
-from spacegaits_ocp.analysis.checks import Check, CheckReport
+from spacegaits_ocp.analysis.checks import (
+    Check,
+    CheckReport,
+    impact_momentum_check,
+    impulse_checks,
+    passive_energy_check,
+)
 from spacegaits_ocp.models.biped import RELABEL, BipedModel, build_biped
 from spacegaits_ocp.models.biped_hzd import BipedHZDModel, build_biped_hzd
 from spacegaits_ocp.outputs import SolveOutcome, _clean, biped_outcome, write_results
 from spacegaits_ocp.problem import Problem
 from spacegaits_ocp.simulate.biped_closed_loop import ClosedLoop, VirtualConstraints
-from spacegaits_ocp.simulate.reintegrate import integrate_passive
 from spacegaits_ocp.solution import Solution, SolverInfo
 from spacegaits_ocp.solve import SolveReport, failure_reason, ipopt_options
 from spacegaits_ocp.transcription.biped_gait import GuessShape
@@ -270,12 +275,7 @@ def check_hzd_solution(sol: HZDSolution, problem: Problem) -> CheckReport:
         "max(|u_i| / u_max - 1)")
 
     # Impact.
-    xT = sol.X[:, -1]
-    swing = np.array(model.kinematics(x=xT, p=p)["swing_foot"]).ravel()
-    H_pre = float(model.angular_momentum(xT, swing, p))
-    H_post = float(model.angular_momentum(sol.x_plus, np.zeros(2), p))
-    checks["impact_momentum"] = Check("impact_momentum", abs(H_post - H_pre) / max(abs(H_pre), 1e-12),
-                                      tol["momentum_tolerance"], "|H+ - H-|/|H-| about the new stance foot")
+    checks["impact_momentum"] = impact_momentum_check(sol, tol["momentum_tolerance"])
     qb, dqb, _ = (np.array(o).ravel() for o in sol.hzd.virtual_constraint(sol.a, sol.theta_plus,
                                                                           sol.theta_minus, sol.theta_plus))
     xp = sol.x_plus
@@ -283,20 +283,11 @@ def check_hzd_solution(sol: HZDSolution, problem: Problem) -> CheckReport:
                   float(np.max(np.abs(xp[5:9] - dqb * xp[9]))))
     checks["impact_invariance"] = Check("impact_invariance", inv_err, 1e-9,
                                         "max |Delta(x-) - surface at theta+| (pose and velocity)")
-    lx, ly = sol.impulse
-    mu = par.friction
-    checks["impulse_cone"] = Check("impulse_cone", max(0.0, -ly, abs(lx) - mu * ly) / max(abs(ly), 1e-12),
-                                   1e-6, "max(-L_y, |L_x| - mu L_y)/|L_y|")
-    checks["liftoff"] = Check("liftoff", max(0.0, -float(sol.lifted_foot_velocity[1])), 0.0,
-                              "downward velocity of the former stance foot [m/s]")
+    checks.update(impulse_checks(sol))
     margin = problem["transcription"]["stability_margin"]
     checks["delta_zero_sq"] = Check("delta_zero_sq", sol.delta_zero_sq, 1.0 - margin + 1e-6,
                                     "delta_zero^2 (orbit exponentially stable for 0 < delta_zero^2 < 1)")
-    _, xs = integrate_passive(st.ode, sol.X[:, 0], sol.step_time, st.nu, p)
-    E = np.array([sum(float(e) for e in st.energy(xs[:, i], p)) for i in range(xs.shape[1])])
-    scale = max(abs(E[0]), float(np.max(np.abs(E))), 1e-12)
-    checks["passive_energy"] = Check("passive_energy", float(np.max(np.abs(E - E[0]))) / scale,
-                                     tol["energy_tolerance"], "max |E - E0| / |E0|, u = 0")
+    checks["passive_energy"] = passive_energy_check(sol, tol["energy_tolerance"])
     return CheckReport(checks=checks, reint=None, interval_violation=np.zeros(1))
 
 

@@ -132,30 +132,45 @@ def check_solution(sol: Solution, tolerances: dict, clearance: bool) -> CheckRep
 
     # Impact: momentum, agreement with the explicit map, impulse and lift-off.
     xT = sol.X[:, -1]
-    kin = model.kinematics(x=xT, p=p)
-    swing = np.array(kin["swing_foot"]).ravel()
-    H_pre = float(model.angular_momentum(xT, swing, p))
-    H_post = float(model.angular_momentum(sol.x_plus, np.zeros(2), p))
-    checks["impact_momentum"] = Check("impact_momentum", abs(H_post - H_pre) / max(abs(H_pre), 1e-12),
-                                      tolerances["momentum_tolerance"],
-                                      "|H+ - H-|/|H-| about the new stance foot")
+    checks["impact_momentum"] = impact_momentum_check(sol, tolerances["momentum_tolerance"])
     x_plus_map, impulse_map, _ = model.impact(xT, p)
     map_err = max(float(np.max(np.abs(np.array(x_plus_map).ravel() - sol.x_plus))),
                   float(np.max(np.abs(np.array(impulse_map).ravel() - sol.impulse))))
     checks["impact_map"] = Check("impact_map", map_err, tolerances["state_tolerance"],
                                  "max |solved - explicit map| (state, impulse)")
-    lx, ly = sol.impulse
-    cone_imp = max(0.0, -ly, abs(lx) - mu * ly) / max(abs(ly), 1e-12)
-    checks["impulse_cone"] = Check("impulse_cone", cone_imp, 1e-6,
-                                   "max(-L_y, |L_x| - mu L_y)/|L_y|")
-    vy = float(sol.lifted_foot_velocity[1])
-    checks["liftoff"] = Check("liftoff", max(0.0, -vy), 0.0,
-                              "downward velocity of the former stance foot [m/s]")
+    checks.update(impulse_checks(sol))
+    checks["passive_energy"] = passive_energy_check(sol, tolerances["energy_tolerance"])
+    return CheckReport(checks=checks, reint=reint, interval_violation=interval_violation)
 
-    # Passive stance conserves energy for any k.
-    t, xs = integrate_passive(stance.ode, sol.X[:, 0], sol.step_time, stance.nu, p)
+
+def impact_momentum_check(sol: Solution, tolerance: float) -> Check:
+    """Relative change of angular momentum about the new stance foot through the impact."""
+    model, p = sol.model, sol.p
+    xT = sol.X[:, -1]
+    swing = np.array(model.kinematics(x=xT, p=p)["swing_foot"]).ravel()
+    H_pre = float(model.angular_momentum(xT, swing, p))
+    H_post = float(model.angular_momentum(sol.x_plus, np.zeros(2), p))
+    return Check("impact_momentum", abs(H_post - H_pre) / max(abs(H_pre), 1e-12), tolerance,
+                 "|H+ - H-|/|H-| about the new stance foot")
+
+
+def impulse_checks(sol: Solution) -> dict[str, Check]:
+    """The impact impulse in the friction cone and the former stance foot lifting off."""
+    lx, ly = sol.impulse
+    mu = sol.params.friction
+    cone_imp = max(0.0, -ly, abs(lx) - mu * ly) / max(abs(ly), 1e-12)
+    vy = float(sol.lifted_foot_velocity[1])
+    return {
+        "impulse_cone": Check("impulse_cone", cone_imp, 1e-6, "max(-L_y, |L_x| - mu L_y)/|L_y|"),
+        "liftoff": Check("liftoff", max(0.0, -vy), 0.0, "downward velocity of the former stance foot [m/s]"),
+    }
+
+
+def passive_energy_check(sol: Solution, tolerance: float) -> Check:
+    """Drift of T + V over a passive (u = 0) stance from the gait's initial state, for any k."""
+    stance, p = sol.model.stance, sol.p
+    _, xs = integrate_passive(stance.ode, sol.X[:, 0], sol.step_time, stance.nu, p)
     E = np.array([sum(float(e) for e in stance.energy(xs[:, i], p)) for i in range(xs.shape[1])])
     scale = max(abs(E[0]), float(np.max(np.abs(E))), 1e-12)
-    checks["passive_energy"] = Check("passive_energy", float(np.max(np.abs(E - E[0]))) / scale,
-                                     tolerances["energy_tolerance"], "max |E - E0| / |E0|, u = 0")
-    return CheckReport(checks=checks, reint=reint, interval_violation=interval_violation)
+    return Check("passive_energy", float(np.max(np.abs(E - E[0]))) / scale, tolerance,
+                 "max |E - E0| / |E0|, u = 0")
