@@ -132,6 +132,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "scheme": Key(str, "radau", doc="collocation points", choices=("radau", "legendre")),
         "degree": Key(int, 3, doc="collocation degree", lo=1, hi=5),
         "intervals": Key(int, 30, doc="initial number of mesh intervals N", lo=2, hi=2000),
+        "presolve": Key(int, 0, doc="collocation: run the multistart on this many intervals first, then "
+                        "on meshes about 2.5 times finer, each warm-started from the last, up to "
+                        "`intervals` (0: start on `intervals`)", lo=0, hi=2000),
         "bezier_degree": Key(int, 4, doc="hzd: degree M of the Bezier virtual constraints", lo=2, hi=10),
         "stability_margin": Key(float, 0.05, doc="hzd: delta_zero^2 is kept within "
                                 "[margin, 1 - margin]", lo=0.0, hi=0.5),
@@ -298,6 +301,10 @@ def _check_consistency(source: str, values: dict) -> None:
     if values["gait"]["leg_deflection_max"] >= values["robot"]["leg_length"]:
         raise InputError(source, "gait.leg_deflection_max", values["gait"]["leg_deflection_max"],
                          f"< robot.leg_length = {values['robot']['leg_length']:g} m")
+    tr = values["transcription"]
+    if tr["presolve"] >= tr["intervals"]:
+        raise InputError(source, "transcription.presolve", tr["presolve"],
+                         f"0 (off) or fewer than transcription.intervals = {tr['intervals']}")
 
 
 def read_toml(path: str | Path, kind: str) -> dict:

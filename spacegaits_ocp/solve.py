@@ -6,7 +6,10 @@ IPOPT-feasible result is kept.  Its mesh is refined, warm-started from the
 previous solution, until the re-integration error and the dense-grid path
 violations are under the problem's tolerances (or the mesh budget is spent).
 For J2 (``solver.warm_start = "auto"``) the first mesh is started from the J3
-optimum of the same problem, which removes most of J2's iterations.
+optimum of the same problem, which removes most of J2's iterations.  With
+``transcription.presolve = P`` the multistart runs on P uniform intervals and its
+best optimum is carried up a ladder of meshes about 2.5 times finer each
+(:func:`presolve_ladder`), each warm-started from the last, to the file's mesh.
 """
 
 from __future__ import annotations
@@ -220,6 +223,70 @@ def multistart(problem: Problem, model: BipedModel, fractions: np.ndarray, start
 
 
 # ------------------------------------------------------------------ the solve
+#: Ratio of consecutive meshes of the presolve ladder.
+LADDER_RATIO = 2.5
+
+
+def presolve_ladder(presolve: int, intervals: int) -> list[int]:
+    """Uniform mesh sizes solved before the file's ``intervals``: ``presolve``, then about
+    :data:`LADDER_RATIO` times more each, all below ``intervals`` (empty when presolve is 0).
+
+    >>> presolve_ladder(6, 30)
+    [6, 15]
+    """
+    levels = []
+    n = presolve
+    while 0 < n < intervals:
+        levels.append(n)
+        n = max(n + 1, round(n * LADDER_RATIO))
+    return levels
+
+
+def uniform(n: int) -> np.ndarray:
+    """(n,) fractions of n equal intervals."""
+    return np.full(n, 1.0 / n)
+
+
+def warm_solve(problem: Problem, model: BipedModel, fractions: np.ndarray, sol: Solution,
+               cost: str | None = None) -> tuple[BipedGaitOCP, NLPResult, float]:
+    """Build the NLP on ``fractions`` and solve it from ``sol`` with the warm-start options;
+    returns the NLP, its result and the build time [s]."""
+    ocp = BipedGaitOCP(problem, model, fractions, cost=cost)
+    build = ocp.nlp.build_solver(ipopt_options(problem, warm=True), expand=problem["solver"]["expand"],
+                                 name="warm")
+    return ocp, ocp.nlp.solve(ocp.guess_from_solution(sol), solver="warm"), build
+
+
+def _solution(ocp: BipedGaitOCP, res: NLPResult) -> Solution:
+    return extract(ocp, res, SolverInfo(res.status, res.success, res.iterations, res.wall_time,
+                                        res.time_function_eval))
+
+
+def multistart_ladder(problem: Problem, model: BipedModel, starts: int, workers: int, seed: int,
+                      tally: "_Tally", history: list, cost: str | None = None, progress=None,
+                      also_from: list[Solution] = ()) -> tuple[MultistartResult, BipedGaitOCP, NLPResult]:
+    """The multistart on the first mesh of :func:`presolve_ladder` (the file's mesh when there is
+    none), its best optimum carried up the ladder to the file's mesh.
+
+    Returns the multistart, and the NLP and result on the file's mesh.
+    """
+    N0 = problem["transcription"]["intervals"]
+    levels = presolve_ladder(problem["transcription"]["presolve"], N0) + [N0]
+    cost = cost or problem.cost
+    ms = multistart(problem, model, uniform(levels[0]), starts, workers, seed, cost=cost, progress=progress,
+                    also_from=also_from)
+    tally.add(ms)
+    ocp, res = ms.ocp, ms.best
+    for n in levels[1:]:
+        history.append({"mesh": ocp.grid.N, "cost": cost, "status": res.status, "iterations": res.iterations,
+                        "objective": res.f, "role": "presolve"})
+        _log(progress, f"  presolve on {ocp.grid.N} intervals: {res.status}, {cost} = {res.f:.6g}; "
+             f"warm start on {n}")
+        ocp, res, build = warm_solve(problem, model, uniform(n), _solution(ocp, res), cost=cost)
+        tally.add(res, build)
+    return ms, ocp, res
+
+
 @dataclass
 class _Tally:
     """Build time, IPOPT wall and function-evaluation time and iterations of all solves."""
@@ -271,7 +338,6 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int | No
     workers = min(starts + len(also_from), os.cpu_count() or 1) if workers is None else workers
     chk = problem["checks"]
     N0 = problem["transcription"]["intervals"]
-    fractions = np.full(N0, 1.0 / N0)
     history: list[dict] = []
     tally = _Tally()
 
@@ -280,23 +346,24 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int | No
         # run the multistart on J3 (or J1) and start J2 from its best optimum.
         pre = "J3" if s["warm_start"] in ("auto", "J3") else "J1"
         _log(progress, f"{problem.name}: warm start, solving {pre} first ({starts} start(s))")
-        ms0 = multistart(problem, model, fractions, starts, workers, seed, cost=pre, progress=progress,
-                         also_from=also_from)
-        tally.add(ms0)
-        res0 = ms0.best
+        _, ocp0, res0 = multistart_ladder(problem, model, starts, workers, seed, tally, history, cost=pre,
+                                          progress=progress, also_from=also_from)
         history.append({"mesh": N0, "cost": pre, "status": res0.status, "iterations": res0.iterations,
                         "objective": res0.f, "role": "warm start"})
-        warm = extract(ms0.ocp, res0, SolverInfo(res0.status, res0.success, res0.iterations,
-                                              res0.wall_time, res0.time_function_eval))
+        warm = _solution(ocp0, res0)
         starts = 1
-
+    ladder = presolve_ladder(problem["transcription"]["presolve"], N0)
     _log(progress, f"{problem.name}: {problem.cost}, k {problem['stiffness']['mode']}, "
-         f"{starts} start(s) on {N0} intervals")
-    ms = multistart(problem, model, fractions, starts, workers, seed, warm=warm, progress=progress,
-                    also_from=also_from)
-    tally.add(ms)
-    ocp, res = ms.ocp, ms.best
-    meshes = [N0]
+         f"{starts} start(s) on {ladder[0] if ladder and warm is None else N0} intervals")
+    if warm is None:
+        ms, ocp, res = multistart_ladder(problem, model, starts, workers, seed, tally, history,
+                                         progress=progress, also_from=also_from)
+    else:
+        ms = multistart(problem, model, uniform(N0), starts, workers, seed, warm=warm, progress=progress,
+                        also_from=also_from)
+        tally.add(ms)
+        ocp, res = ms.ocp, ms.best
+    meshes = ladder + [N0]
     start_index = ms.best_index
 
     def info():
@@ -316,9 +383,7 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int | No
         if new is None:
             _log(progress, "  mesh budget (checks.max_intervals) spent")
             break
-        ocp = BipedGaitOCP(problem, model, new)
-        build = ocp.nlp.build_solver(ipopt_options(problem, warm=True), expand=s["expand"], name="warm")
-        res = ocp.nlp.solve(ocp.guess_from_solution(sol), solver="warm")
+        ocp, res, build = warm_solve(problem, model, new, sol)
         tally.add(res, build)
         meshes.append(len(new))
         sol = extract(ocp, res, info())

@@ -33,6 +33,24 @@ def test_shipped_problem_converges_and_passes_every_check(solved, name):
     np.testing.assert_allclose(sol.X[:, 0], sol.x_plus, atol=1e-7)
 
 
+def test_presolve_ladder_carries_the_coarse_optimum_to_the_file_mesh(solved):
+    """``transcription.presolve = 6`` (biped_J1_k0): the multistart runs on 6 intervals, its
+    optimum warm-starts 15 and then the file's 30; the coarse optima are in the history, the
+    final one is on the file's mesh or a refinement of it."""
+    from spacegaits_ocp.solve import presolve_ladder
+
+    prob = load(PROBLEM_DIR / "biped_J1_k0.toml")
+    assert prob["transcription"]["presolve"] == 6 and prob["transcription"]["intervals"] == 30
+    assert presolve_ladder(6, 30) == [6, 15] and presolve_ladder(0, 30) == [] and presolve_ladder(12, 30) == [12]
+    rep = solved("biped_J1_k0")
+    ladder = [h for h in rep.history if h.get("role") == "presolve"]
+    assert [h["mesh"] for h in ladder] == [6, 15]
+    assert all(h["status"] == "Solve_Succeeded" for h in ladder)
+    assert rep.solution.solver.meshes[:3] == [6, 15, 30] and rep.solution.N >= 30
+    # The multistart's guesses were solved on the coarsest mesh.
+    assert len(rep.starts) == prob["solver"]["starts"]
+
+
 def test_freeing_k_lowers_J1_by_more_than_ten(solved):
     zero, free = solved("biped_J1_k0"), solved("biped_J1_kfree")
     assert free.solution.costs["J1"] < 0.1 * zero.solution.costs["J1"]

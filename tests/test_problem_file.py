@@ -48,6 +48,8 @@ def assert_one_line_error(code, err, path, key, value_text, allowed_text, out):
     ("[transcription]\nscheme = \"gauss\"\n", "transcription.scheme", "'gauss'", "one of 'radau', 'legendre'"),
     ("[stiffness]\nmin = 5000.0\nmax = 100.0\nvalue = 200.0\n", "stiffness.min", "5000.0", "reversed bounds"),
     ("[solver]\nstarts = true\n", "solver.starts", "True", "an integer"),
+    ("[transcription]\nintervals = 10\npresolve = 10\n", "transcription.presolve", "10",
+     "fewer than transcription.intervals = 10"),
     ("[wheels]\ncount = 4\n", "[wheels]", "'table'", "tables [robot]"),
 ])
 def test_bad_problem_file_exits_2_with_a_clear_message(tmp_path, capsys, text, key, value_text, allowed_text):
