@@ -10,6 +10,8 @@ The README's table of keys is generated from :data:`SCHEMA` (``schema_markdown``
 from __future__ import annotations
 
 import copy
+import hashlib
+import json
 import math
 import tomllib
 from dataclasses import dataclass
@@ -198,6 +200,16 @@ class Problem:
     @property
     def cost(self) -> str:
         return self.values[""]["cost"]
+
+    def digest(self) -> str:
+        """SHA-1 of the values that differ from their keys' defaults: what a stored result was
+        solved for (a key added to the schema later, at its default, leaves it unchanged)."""
+        schema = schema_for(self.model)
+        changed = {t: {k: v for k, v in keys.items() if t not in schema or k not in schema[t]
+                       or v != schema[t][k].default}
+                   for t, keys in self.values.items()}
+        blob = json.dumps(changed, sort_keys=True, default=str)
+        return hashlib.sha1(blob.encode()).hexdigest()
 
     def with_changes(self, changes: dict[str, object], name: str | None = None) -> "Problem":
         """Copy with ``{"table.key": value}`` changes (``"cost"`` for top-level keys), validated."""

@@ -15,7 +15,6 @@ study resumes where it stopped.
 from __future__ import annotations
 
 import csv
-import hashlib
 import itertools
 import json
 import math
@@ -159,11 +158,6 @@ def case_problem(base: Problem, case: SweepCase) -> Problem:
     return base.with_changes(case.changes, name=f"{base.name}__{case.name}")
 
 
-def _base_hash(base: Problem) -> str:
-    blob = json.dumps(base.values, sort_keys=True, default=str)
-    return hashlib.sha1(blob.encode()).hexdigest()
-
-
 def row_of(case: SweepCase, summary: dict, wall: float) -> dict:
     """One row of sweep.csv: the case's values, then verdict, costs, design, gait, solver."""
     row = {"case": case.index, **case.changes,
@@ -260,7 +254,7 @@ def run_sweep(base: Problem, settings: list[Setting], out_dir: Path, workers: in
         case_problem(base, c)
     out_dir = Path(out_dir)
     (out_dir / "cases").mkdir(parents=True, exist_ok=True)
-    digest = _base_hash(base)
+    digest = base.digest()
     result = SweepResult(out_dir=out_dir)
     done: dict[int, dict] = {}
 

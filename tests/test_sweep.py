@@ -2,12 +2,13 @@
 
 import csv
 import json
+import tomllib
 
 import pytest
 
 from spacegaits_ocp import cli
 from spacegaits_ocp.errors import InputError
-from spacegaits_ocp.problem import load
+from spacegaits_ocp.problem import SCHEMA, from_dict, load
 from spacegaits_ocp.sweep import Setting, case_problem, cases, parse_setting, run_sweep
 
 from conftest import PROBLEM_DIR
@@ -28,6 +29,20 @@ def test_values_take_the_type_of_the_key():
     rng = parse_setting("stiffness.value=0:3000:4", base)
     assert rng.values == pytest.approx((0.0, 1000.0, 2000.0, 3000.0))
     assert parse_setting("transcription.intervals=10:40:4", base).values == (10, 20, 30, 40)
+
+
+def test_the_digest_of_stored_cases_ignores_keys_at_their_default():
+    """A key added to the schema later (at its default) must not invalidate stored cases; any
+    changed value must."""
+    raw = tomllib.loads(BASE.read_text())
+    raw["transcription"].pop("presolve", None)
+    bare = from_dict(raw, source="test")
+    spelled = bare.with_changes({"transcription.presolve": SCHEMA["transcription"]["presolve"].default,
+                                 "checks.dense_points": SCHEMA["checks"]["dense_points"].default},
+                                name=bare.name)
+    assert spelled.digest() == bare.digest()
+    assert bare.with_changes({"transcription.presolve": 4}, name=bare.name).digest() != bare.digest()
+    assert bare.with_changes({"stiffness.value": 1.0}, name=bare.name).digest() != bare.digest()
 
 
 def test_cases_are_the_product_with_the_last_setting_fastest():
