@@ -1,13 +1,20 @@
 """Benchmark: the HZD transcription on each shipped ``problems/biped_hzd_*.toml``.
 
-Run: ``python benchmarks/hzd.py [PROBLEM.toml ...]`` (from the repository root).  Prints,
-per problem, the NLP + IPOPT build time (SX expansion), then for the analytic default
-guess and two seeded random guesses the IPOPT status, iterations, wall time and
-function-evaluation share, and the time of the post-solve integration and checks.
+Run: ``python benchmarks/hzd.py [--compile auto|never] [PROBLEM.toml ...]`` (from the
+repository root).  Prints, per problem, the whole solve of one start
+(:func:`spacegaits_ocp.solve_hzd.solve_hzd_problem` with ``starts=1``, the analytic guess:
+NLP build, IPOPT, extraction and checks) in wall and CPU time (``time.process_time``, less
+distorted by other processes), split into the build (kernels and NLP, IPOPT's solver object),
+IPOPT (iterations, wall time, function-evaluation share) and the extraction and checks; then
+IPOPT from two seeded random guesses on the same NLP.  The first run with ``--compile auto``
+on a cold kernel cache ($SPACEGAITS_CACHE) compiles the kernels and the check functions
+(printed separately, before the solves).  The Fig. 2 study by HZD is timed by its command:
+``spacegaits study fig2_hzd --workers 2`` prints its wall time.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 import time
@@ -17,41 +24,60 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
 
-from spacegaits_ocp.models.biped import build_biped
+from spacegaits_ocp.models.biped import BipedParameters, build_biped
 from spacegaits_ocp.models.biped_hzd import build_biped_hzd
 from spacegaits_ocp.problem import load
-from spacegaits_ocp.solution import SolverInfo
-from spacegaits_ocp.solve import ipopt_options
-from spacegaits_ocp.solve_hzd import EXPAND, check_hzd_solution, extract
-from spacegaits_ocp.transcription.hzd import BipedHZDOCP
+from spacegaits_ocp.solve_hzd import check_functions, solve_hzd_problem
+from spacegaits_ocp.transcription.hzd import hzd_kernels
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def main(argv: list[str]) -> int:
-    files = [Path(a) for a in argv] or sorted((ROOT / "problems").glob("biped_hzd_*.toml"))
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--compile", choices=("auto", "never"), default="auto")
+    ap.add_argument("problems", nargs="*")
+    args = ap.parse_args(argv)
+    files = [Path(a) for a in args.problems] or sorted((ROOT / "problems").glob("biped_hzd_*.toml"))
+    t0, c0 = time.perf_counter(), time.process_time()
     model = build_biped()
     hzd = {}
-    print(f"{'problem':22s} {'build s':>8s} {'start':>5s} {'status':>16s} {'iters':>6s} {'IPOPT s':>8s} "
-          f"{'f-eval %':>9s} {'checks s':>8s}  cost")
+    print(f"models built in {time.perf_counter() - t0:.2f} s wall, {time.process_time() - c0:.2f} s CPU")
+    if args.compile == "auto":
+        prob = load(files[0])
+        M = prob["transcription"]["bezier_degree"]
+        hzd[M] = build_biped_hzd(model, M)
+        t0, c0 = time.perf_counter(), time.process_time()
+        k = hzd_kernels(model, hzd[M], BipedParameters(**prob["robot"]), compile=True)
+        fns = check_functions(model, hzd[M], compile=True)
+        print(f"kernels: compiled = {k.compiled} (check functions {fns.compiled}), NLP kernels' code generation "
+              f"and gcc {k.seconds:.1f} s (0: cached); all {time.perf_counter() - t0:.2f} s wall, "
+              f"{time.process_time() - c0:.2f} s CPU (gcc runs in a subprocess)")
+    print(f"{'problem':20s} {'start':>5s} {'total s':>8s} {'CPU s':>6s} {'build s':>7s} {'iters':>5s} "
+          f"{'IPOPT s':>7s} {'f-eval %':>8s} {'checks s':>8s}  result")
     for path in files:
-        prob = load(path)
+        prob = load(path).with_changes({"solver.compile": args.compile})
         M = prob["transcription"]["bezier_degree"]
         hzd.setdefault(M, build_biped_hzd(model, M))
-        t0 = time.perf_counter()
-        ocp = BipedHZDOCP(prob, model, hzd[M])
-        ocp.nlp.build_solver(ipopt_options(prob), expand=EXPAND)
-        build = time.perf_counter() - t0
-        shapes = [ocp.default_shape()] + [ocp.random_shape(np.random.default_rng([0, i])) for i in (1, 2)]
-        for i, sh in enumerate(shapes):
-            r = ocp.nlp.solve(ocp.guess_from_shape(sh))
-            t1 = time.perf_counter()
-            sol = extract(ocp, r, SolverInfo(r.status, r.success, r.iterations, r.wall_time, r.time_function_eval))
-            check_hzd_solution(sol, prob)
-            checks = time.perf_counter() - t1
+        t0, c0 = time.perf_counter(), time.process_time()
+        rep = solve_hzd_problem(prob, starts=1, model=model, hzd=hzd[M])
+        total, cpu = time.perf_counter() - t0, time.process_time() - c0
+        info, sol = rep.solution.solver, rep.solution
+        share = 100 * info.time_function_eval / info.wall_time if info.wall_time else 0.0
+        checks = total - info.build_time - info.wall_time
+        print(f"{prob.name:20s} {0:5d} {total:8.2f} {cpu:6.2f} {info.build_time:7.2f} {info.iterations:5d} "
+              f"{info.wall_time:7.2f} {share:8.1f} {checks:8.2f}  {prob.cost} = {sol.costs[prob.cost]:.5g}, "
+              f"k = {sol.stiffness:.1f}, delta_zero^2 = {sol.delta_zero_sq:.4f}, "
+              + ("checks passed" if rep.checks.passed else "FAILED " + ",".join(rep.checks.failed())),
+              flush=True)
+        ocp = rep.ocp
+        for i in (1, 2):
+            w0 = ocp.guess_from_shape(ocp.random_shape(np.random.default_rng([0, i])))
+            c0 = time.process_time()
+            r = ocp.nlp.solve(w0)
             share = 100 * r.time_function_eval / r.wall_time if r.wall_time else 0.0
-            print(f"{prob.name:22s} {build if i == 0 else 0:8.2f} {i:5d} {r.status[:16]:>16s} {r.iterations:6d} "
-                  f"{r.wall_time:8.2f} {share:9.1f} {checks:8.2f}  {prob.cost} = {r.f:.5g}", flush=True)
+            print(f"{prob.name:20s} {i:5d} {'':8s} {time.process_time() - c0:6.2f} {'':7s} {r.iterations:5d} "
+                  f"{r.wall_time:7.2f} {share:8.1f} {'':8s}  {r.status}, {prob.cost} = {r.f:.5g}", flush=True)
     return 0
 
 

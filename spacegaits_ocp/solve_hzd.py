@@ -1,9 +1,11 @@
 """Solve a biped problem file by hybrid zero dynamics (``transcription.method = "hzd"``).
 
 The NLP of :mod:`spacegaits_ocp.transcription.hzd` is solved from ``starts`` initial
-guesses (the analytic default, then seeded random variations) in this process (each
-NLP has a few dozen variables and solves in about a second); the best IPOPT success is
-kept.  The solution is then integrated independently:
+guesses (the analytic default, then seeded random variations) and any further guesses
+(e.g. a neighbouring problem's optimum, then with IPOPT's warm-start options) in this
+process; the best IPOPT success is kept.  With ``solver.compile = "auto"`` the NLP is an MX
+graph over compiled kernels (about 0.2-0.6 s of IPOPT per start, 0.1 s to build), otherwise
+expanded to SX (several seconds to build).  The solution is then integrated independently:
 
 - the zero dynamics (theta, theta_dot) with scipy (DOP853, rtol 1e-12) from theta+: the
   quadrature error of the NLP is the largest relative difference of theta_dot at the nodes
@@ -14,6 +16,10 @@ kept.  The solution is then integrated independently:
 - the path constraints on a dense grid of that trajectory, the impact (momentum, impulse
   cone, lift-off, invariance of the Bezier construction), passive energy conservation,
   and delta_zero^2 inside [margin, 1 - margin].
+
+The many numeric evaluations of these integrations (zero dynamics, closed loop, passive
+stance, samples on the surface) use the same Functions compiled to C without derivatives
+(:class:`CheckFunctions`) and buffered calls (:class:`~spacegaits_ocp.simulate.fast_function.FastFunction`).
 
 The same files as the free collocation are written through :mod:`spacegaits_ocp.outputs`
 (the HZD solution is a :class:`~spacegaits_ocp.solution.Solution` whose states are
@@ -26,6 +32,7 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -38,25 +45,83 @@ from spacegaits_ocp.analysis.checks import (
     impulse_checks,
     passive_energy_check,
 )
+from spacegaits_ocp.costs import energy_integrand
 from spacegaits_ocp.models.biped import RELABEL, BipedModel, build_biped
 from spacegaits_ocp.models.biped_hzd import BipedHZDModel, build_biped_hzd
 from spacegaits_ocp.outputs import SolveOutcome, _clean, biped_outcome, write_results
 from spacegaits_ocp.problem import Problem
 from spacegaits_ocp.simulate.biped_closed_loop import ClosedLoop, VirtualConstraints
+from spacegaits_ocp.simulate.fast_function import FastFunction
 from spacegaits_ocp.solution import Solution, SolverInfo
 from spacegaits_ocp.solve import SolveReport, failure_reason, ipopt_options
 from spacegaits_ocp.transcription.biped_gait import GuessShape
 from spacegaits_ocp.transcription.hzd import BipedHZDOCP
+from spacegaits_ocp.transcription.kernels import compiled_kernel
 from spacegaits_ocp.transcription.nlp import NLPResult
 
 #: Samples of the trajectory table per step (uniform "mesh" in time, 6 rows per interval).
 SAMPLE_INTERVALS = 60
-#: Expand the NLP to SX (measured: build 2.5 s, IPOPT 0.6 s on biped_hzd_J1_k0; as MX, 0.5 s and 2.6 s).
-EXPAND = True
-#: Relative tolerance of the node quadrature of the cost against a dense Simpson rule.
+#: Relative tolerance of the node quadrature of the cost against a dense Simpson rule ...
 COST_TOLERANCE = 1e-3
+#: ... on this many points of the integrated step.
+DENSE_COST_POINTS = 4001
+#: IPOPT options of the HZD NLPs on top of the problem's: MUMPS with the AMD ordering (measured:
+#: its linear solves about 40 % faster than the default ordering's on the J2 / J3 NLPs).
+IPOPT_OPTIONS = {"mumps_pivot_order": 0}
 ZD_RTOL = 1e-12
 ZD_ATOL = 1e-12
+
+
+@lru_cache(maxsize=16)
+def mapped(fn, n: int):
+    """``fn.map(n)``, kept (a map costs milliseconds to create; the checks sample with a few n)."""
+    return fn.map(n)
+
+
+@dataclass(frozen=True)
+class CheckFunctions:
+    """The Functions that the extraction and the checks evaluate numerically thousands of times:
+    compiled to C without derivatives (:func:`~spacegaits_ocp.transcription.kernels.compiled_kernel`,
+    cached on disk) or, with ``solver.compile = "never"`` or without a compiler, the SX Functions.
+
+    Attributes
+    ----------
+    surface, zero_dynamics, closed_loop : casadi.Function
+        :class:`BipedHZDModel`'s.
+    ode : casadi.Function
+        The stance ``ode`` (passive-energy check).
+    integrand : casadi.Function
+        :func:`~spacegaits_ocp.costs.energy_integrand` of the stance (the costs' dense check).
+    compiled : bool
+    """
+
+    surface: object
+    zero_dynamics: object
+    closed_loop: object
+    ode: object
+    integrand: object
+    compiled: bool
+
+
+_CHECK_FUNCTIONS: dict = {}
+
+
+def check_functions(model: BipedModel, hzd: BipedHZDModel, compile: bool = True) -> CheckFunctions:
+    """:class:`CheckFunctions` of ``model`` and ``hzd`` (kept per process)."""
+    key = (id(model), id(hzd), bool(compile))
+    hit = _CHECK_FUNCTIONS.get(key)
+    if hit is not None and hit[0] is model and hit[1] is hzd:
+        return hit[2]
+    fns = {"surface": hzd.surface, "zero_dynamics": hzd.zero_dynamics, "closed_loop": hzd.closed_loop,
+           "ode": model.stance.ode, "integrand": energy_integrand(model.stance)}
+    compiled = False
+    if compile:
+        built = {name: compiled_kernel(f, derivatives=False) for name, f in fns.items()}
+        if all(info.path is not None for _, info in built.values()):
+            fns, compiled = {name: f for name, (f, _) in built.items()}, True
+    out = CheckFunctions(**fns, compiled=compiled)
+    _CHECK_FUNCTIONS[key] = (model, hzd, out)
+    return out
 
 
 @dataclass
@@ -104,6 +169,8 @@ class HZDSolution(Solution):
     zd: object = None
     zd_check: dict = None
     costs_dense: dict = None
+    check_fns: CheckFunctions = field(default=None, repr=False)
+    _last: tuple = field(default=None, repr=False)
 
     @property
     def delta_zero_sq(self) -> float:
@@ -115,27 +182,49 @@ class HZDSolution(Solution):
 
     def _on_manifold(self, t):
         t = np.atleast_1d(np.asarray(t, float))
+        key = (t.tobytes(), self.p.tobytes(), np.asarray(self.a).tobytes(), self.theta_plus, self.theta_minus,
+               self.step_time)
+        if self._last is not None and self._last[0] == key:
+            return self._last[1]
         th, thd = self.zd(np.clip(t, 0.0, self.step_time))
         n = t.size
-        P = np.tile(self.p[:, None], n)
-        thdd = np.array(self.hzd.zero_dynamics.map(n)(self.a, self.theta_plus, self.theta_minus, th[None, :],
-                                                       thd[None, :], P)).ravel()
-        x, _, u, *_ = self.hzd.manifold.map(n)(self.a, self.theta_plus, self.theta_minus, th[None, :],
-                                               thd[None, :], thdd[None, :], P)
-        return np.array(x), np.array(u)
+        surface = self.check_fns.surface if self.check_fns is not None else self.hzd.surface
+        x, xdot, u = mapped(surface, n)(self.a, self.theta_plus, self.theta_minus, th[None, :], thd[None, :],
+                                        np.tile(self.p[:, None], n))
+        self._last = (key, (np.array(x), np.array(u), np.array(xdot)))
+        return self._last[1]
 
     def sample_states(self, t) -> np.ndarray:
         """(10, len(t)) states on the constraint surface at times t [s]."""
         return self._on_manifold(t)[0]
+
+    def sample_state_derivatives(self, t) -> np.ndarray:
+        """(10, len(t)) state derivatives on the zero dynamics at times t [s]."""
+        return self._on_manifold(t)[2]
 
     def sample_inputs(self, t) -> np.ndarray:
         """(4, len(t)) inputs that keep the state on the surface (the zero dynamics' u)."""
         return self._on_manifold(t)[1]
 
 
+class _ZeroDynamicsRHS:
+    """theta_ddot of the zero dynamics at (theta, theta_dot) for fixed coefficients, by buffered
+    evaluation (:class:`~spacegaits_ocp.simulate.fast_function.FastFunction`: ~3 us a call
+    instead of ~60 us for a plain Function call)."""
+
+    def __init__(self, hzd: BipedHZDModel, a, theta_plus, theta_minus, p, fn=None):
+        self._f = FastFunction(fn if fn is not None else hzd.zero_dynamics)
+        self._args = (np.asarray(a, float).ravel(order="F"), theta_plus, theta_minus)
+        self._p = np.asarray(p, float)
+
+    def __call__(self, theta: float, theta_dot: float) -> float:
+        return float(self._f.call_nocopy(*self._args, theta, theta_dot, self._p)[0][0])
+
+
 def integrate_zero_dynamics(hzd: BipedHZDModel, a, theta_plus, theta_minus, theta_dot_plus, p,
-                            theta_eval=None):
-    """Integrate the zero dynamics from (theta+, theta_dot+) until theta = theta-.
+                            theta_eval=None, fn=None):
+    """Integrate the zero dynamics from (theta+, theta_dot+) until theta = theta- (``fn``: the
+    ``zero_dynamics`` Function to evaluate, default ``hzd``'s; e.g. :class:`CheckFunctions`').
 
     Returns
     -------
@@ -143,10 +232,10 @@ def integrate_zero_dynamics(hzd: BipedHZDModel, a, theta_plus, theta_minus, thet
         ``T`` [s], ``theta_dot_minus`` [rad/s], ``dense`` (t -> (theta, theta_dot)), and
         ``theta_dot_at`` (theta_dot at ``theta_eval``, from an integration in theta).
     """
-    args = (a, theta_plus, theta_minus)
+    zdd = _ZeroDynamicsRHS(hzd, a, theta_plus, theta_minus, p, fn)
 
     def f(_t, z):
-        return [z[1], float(hzd.zero_dynamics(*args, z[0], z[1], p))]
+        return [z[1], zdd(z[0], z[1])]
 
     def end(_t, z):
         return z[0] - theta_minus
@@ -167,13 +256,34 @@ def integrate_zero_dynamics(hzd: BipedHZDModel, a, theta_plus, theta_minus, thet
     if theta_eval is not None:
         # In theta: d theta_dot / d theta = theta_ddot / theta_dot.
         def g(th, z):
-            return [float(hzd.zero_dynamics(*args, th, z[0], p)) / z[0]]
+            return [zdd(th, z[0]) / z[0]]
 
         sol_th = solve_ivp(g, (theta_plus, theta_minus), [theta_dot_plus], method="DOP853", rtol=ZD_RTOL,
                            atol=ZD_ATOL, t_eval=np.clip(theta_eval, theta_plus, theta_minus))
         out["theta_dot_at"] = sol_th.y[0] if sol_th.success and sol_th.y.shape[1] == len(theta_eval) \
             else np.full(len(theta_eval), np.nan)
     return out
+
+
+class FastClosedLoop(ClosedLoop):
+    """:class:`~spacegaits_ocp.simulate.biped_closed_loop.ClosedLoop` of an HZD gait whose
+    right-hand side and touchdown kinematics are evaluated buffered (the same Functions, ~20x
+    less call overhead; the step, events and tolerances are the parent's)."""
+
+    def __init__(self, model: BipedModel, hzd: BipedHZDModel, vc: VirtualConstraints, p, step_length: float,
+                 closed_loop=None):
+        super().__init__(model, hzd, vc, p, step_length)
+        self._rhs = FastFunction(closed_loop if closed_loop is not None else hzd.closed_loop)
+        self._kin = FastFunction(model.kinematics)
+        self._swing = model.kinematics.name_out().index("swing_foot")
+        self._flat = (np.asarray(vc.a, float).ravel(order="F"), vc.theta_plus, vc.theta_minus,
+                      np.asarray(self.gains, float), self.p)
+
+    def rhs(self, _t, x):
+        return self._rhs.call_nocopy(x, *self._flat)[0].copy()
+
+    def swing_foot(self, x) -> np.ndarray:
+        return self._kin.call_nocopy(x, self.p)[self._swing].copy()
 
 
 def extract(ocp: BipedHZDOCP, res: NLPResult, info: SolverInfo) -> HZDSolution:
@@ -185,7 +295,8 @@ def extract(ocp: BipedHZDOCP, res: NLPResult, info: SolverInfo) -> HZDSolution:
     th_m = float(res.block("theta_minus")[0, 0])
     thd = res.block("zd.theta_dot").ravel()
     nodes = th_p + ocp.s * (th_m - th_p)
-    zd = integrate_zero_dynamics(ocp.hzd, a, th_p, th_m, float(thd[0]), p, theta_eval=nodes)
+    fns = check_functions(ocp.model, ocp.hzd, ocp.kernels.requested)
+    zd = integrate_zero_dynamics(ocp.hzd, a, th_p, th_m, float(thd[0]), p, theta_eval=nodes, fn=fns.zero_dynamics)
     T = zd["T"] if zd["reached"] else float(v["step_time"])
     model = ocp.model
     sol = HZDSolution(
@@ -196,7 +307,8 @@ def extract(ocp: BipedHZDOCP, res: NLPResult, info: SolverInfo) -> HZDSolution:
         costs={c: float(x) for c, x in v["costs"].items()}, solver=info,
         hzd=ocp.hzd, a=a, theta_plus=th_p, theta_minus=th_m, delta_zero=float(v["delta_zero"]),
         theta_nodes=nodes, theta_dot_nodes=thd, step_time_quadrature=float(v["step_time"]),
-        zd=lambda t: zd["dense"](t) if zd["reached"] else np.vstack([np.full_like(t, np.nan)] * 2))
+        zd=lambda t: zd["dense"](t) if zd["reached"] else np.vstack([np.full_like(t, np.nan)] * 2),
+        check_fns=fns)
     sol.zd_check = zd
     sol.X = sol.sample_states(sol.mesh_times)
     x_plus, impulse, lifted = (np.array(o).ravel() for o in model.impact(sol.X[:, -1], p))
@@ -225,11 +337,14 @@ def check_hzd_solution(sol: HZDSolution, problem: Problem) -> CheckReport:
 
     # The costs by a dense Simpson rule on the integrated zero dynamics (|P| has kinks, where
     # the node quadrature converges only algebraically).
-    tt = np.linspace(0.0, sol.step_time, 4001)
-    tab = sol.sample(tt)
+    tt = np.linspace(0.0, sol.step_time, DENSE_COST_POINTS)
+    fns = sol.check_fns or check_functions(model, sol.hzd, False)
+    n = tt.size
+    integrand = np.array(mapped(fns.integrand, n)(sol.sample_states(tt), sol.sample_state_derivatives(tt),
+                                                  sol.sample_inputs(tt), np.tile(p[:, None], n)))  # sum u^2, P_i
     norm = 1.0 / (par.total_mass * par.gravity * sol.step_length)
-    J1 = norm * simpson(sum(tab[f"u{i}"] ** 2 for i in range(1, 5)), x=tt)
-    J2 = norm * simpson(sum(np.abs(tab[f"power{i}"]) for i in range(1, 5)), x=tt)
+    J1 = norm * simpson(integrand[0], x=tt)
+    J2 = norm * simpson(np.sum(np.abs(integrand[1:]), axis=0), x=tt)
     dense_costs = {"J1": J1, "J2": J2, "J3": problem[""]["gamma"] * J1 + J2}
     sol.costs_dense = dense_costs
     c = sol.cost
@@ -238,7 +353,7 @@ def check_hzd_solution(sol: HZDSolution, problem: Problem) -> CheckReport:
 
     # The full closed loop from the post-impact state on the surface.
     vc = VirtualConstraints(a=sol.a, theta_plus=sol.theta_plus, theta_minus=sol.theta_minus, source="hzd")
-    loop = ClosedLoop(model, sol.hzd, vc, p, sol.step_length)
+    loop = FastClosedLoop(model, sol.hzd, vc, p, sol.step_length, closed_loop=fns.closed_loop)
     x0 = sol.X[:, 0]
     step = loop.step(x0, 1.5 * sol.step_time + 0.1, samples=tol["dense_points"] * SAMPLE_INTERVALS)
     ref = sol.sample_states(step.t)
@@ -255,8 +370,8 @@ def check_hzd_solution(sol: HZDSolution, problem: Problem) -> CheckReport:
     n = step.t.size
     P = np.tile(p[:, None], n)
     st = model.stance
-    xdot = np.array(st.ode.map(n)(step.x, step.u, P))
-    out = dict(zip(st.outputs.name_out(), [np.array(o) for o in st.outputs.map(n)(step.x, xdot, step.u, P)]))
+    xdot = np.array(mapped(st.ode, n)(step.x, step.u, P))
+    out = dict(zip(st.outputs.name_out(), [np.array(o) for o in mapped(st.outputs, n)(step.x, xdot, step.u, P)]))
     weight = par.total_mass * par.gravity
     Fx, Fy = out["grf"]
     checks["dense_grf_unilateral"] = Check("dense_grf_unilateral", float(np.max(np.maximum(-Fy, 0)) / weight),
@@ -287,16 +402,26 @@ def check_hzd_solution(sol: HZDSolution, problem: Problem) -> CheckReport:
     margin = problem["transcription"]["stability_margin"]
     checks["delta_zero_sq"] = Check("delta_zero_sq", sol.delta_zero_sq, 1.0 - margin + 1e-6,
                                     "delta_zero^2 (orbit exponentially stable for 0 < delta_zero^2 < 1)")
-    checks["passive_energy"] = passive_energy_check(sol, tol["energy_tolerance"])
+    checks["passive_energy"] = passive_energy_check(sol, tol["energy_tolerance"], ode=fns.ode)
     return CheckReport(checks=checks, reint=None, interval_violation=np.zeros(1))
 
 
 # ------------------------------------------------------------------ the solve
 @dataclass
 class HZDSolveReport(SolveReport):
-    """A :class:`~spacegaits_ocp.solve.SolveReport` whose solution is an :class:`HZDSolution`."""
+    """A :class:`~spacegaits_ocp.solve.SolveReport` whose solution is an :class:`HZDSolution`;
+    ``ocp`` is the NLP it solved and ``w`` its decision vector at the kept start."""
 
     ocp: BipedHZDOCP = None
+    w: np.ndarray = None
+
+    def blocks(self) -> dict[str, np.ndarray]:
+        """The decision vector by block name, with ``k`` (1, 1) also when the stiffness was fixed
+        (:meth:`BipedHZDOCP.vector_from_blocks` reads it)."""
+        out = {name: self.w[b.offset:b.offset + b.size].reshape(b.shape, order="F").copy()
+               for name, b in self.ocp.nlp.blocks.items()}
+        out.setdefault("k", np.array([[self.solution.stiffness]]))
+        return out
 
 
 def _log(progress, msg: str) -> None:
@@ -306,19 +431,28 @@ def _log(progress, msg: str) -> None:
 
 def solve_hzd_problem(problem: Problem, starts: int | None = None, seed: int | None = None,
                       model: BipedModel | None = None, hzd: BipedHZDModel | None = None,
-                      guesses: list[np.ndarray] = (), progress=None) -> HZDSolveReport:
+                      guesses: list[np.ndarray] = (), progress=None, warm: bool = False,
+                      ocp: BipedHZDOCP | None = None) -> HZDSolveReport:
     """Solve an HZD biped problem: multistart, then the checks.
 
     Parameters
     ----------
     problem : Problem
     starts, seed : int, optional
-        Override the file's ``solver.starts`` / ``solver.seed``.
+        Override the file's ``solver.starts`` / ``solver.seed`` (``starts = 0``: only ``guesses``).
     model, hzd : optional
         Reuse built model Functions (``hzd`` of the problem's Bezier degree).
-    guesses : list of numpy.ndarray
-        Further decision vectors to start from (e.g. :meth:`BipedHZDOCP.guess_from_trajectory`).
+    guesses : list of numpy.ndarray or dict
+        Further decision vectors to start from (e.g. :meth:`BipedHZDOCP.guess_from_trajectory`),
+        or another HZD solve's blocks (:meth:`HZDSolveReport.blocks`, e.g. a neighbouring
+        stiffness's optimum), mapped by :meth:`BipedHZDOCP.vector_from_blocks`.
     progress : callable or None
+    warm : bool
+        Start the ``guesses`` with IPOPT's warm-start options (:data:`~spacegaits_ocp.solve.WARM_OPTIONS`:
+        for optima of neighbouring problems, e.g. a continuation in k).
+    ocp : BipedHZDOCP, optional
+        The NLP of an earlier solve, reused (with its IPOPT solvers) when ``problem`` differs from
+        its problem only in a fixed stiffness (:meth:`BipedHZDOCP.retarget`); built anew otherwise.
     """
     s = problem["solver"]
     starts = s["starts"] if starts is None else starts
@@ -326,17 +460,27 @@ def solve_hzd_problem(problem: Problem, starts: int | None = None, seed: int | N
     model = model or build_biped()
     hzd = hzd or build_biped_hzd(model, problem["transcription"]["bezier_degree"])
     t0 = time.perf_counter()
-    ocp = BipedHZDOCP(problem, model, hzd)
-    ocp.nlp.build_solver(ipopt_options(problem), expand=EXPAND)
+    if ocp is None or ocp.hzd is not hzd or not (ocp.problem is problem or ocp.retarget(problem)):
+        ocp = BipedHZDOCP(problem, model, hzd)
+    solver_of_guess = "warm" if warm else "default"
+    for name in {"default", solver_of_guess} if guesses else {"default"}:
+        if name not in ocp.solvers:
+            ocp.nlp.build_solver({**ipopt_options(problem, warm=name == "warm"), **IPOPT_OPTIONS},
+                                 expand=ocp.expand, name=name)
+            ocp.solvers.add(name)
     build = time.perf_counter() - t0
-    shapes: list[GuessShape] = [ocp.default_shape()] + [
+    shapes: list[GuessShape] = ([ocp.default_shape()] if starts > 0 else []) + [
         ocp.random_shape(np.random.default_rng([seed, i])) for i in range(1, starts)]
-    w0s = [ocp.guess_from_shape(sh) for sh in shapes] + list(guesses)
+    w0s = [ocp.guess_from_shape(sh) for sh in shapes] + [
+        ocp.vector_from_blocks(g) if isinstance(g, dict) else np.asarray(g, float) for g in guesses]
+    solver_names = ["default"] * len(shapes) + [solver_of_guess] * len(guesses)
+    if not w0s:
+        raise ValueError("solve_hzd_problem: starts = 0 needs at least one guess")
     _log(progress, f"{problem.name}: HZD (M = {hzd.degree}, {ocp.n} quadrature intervals), {problem.cost}, "
          f"k {problem['stiffness']['mode']}, {len(w0s)} start(s)")
     results = []
-    for i, w0 in enumerate(w0s):
-        r = ocp.nlp.solve(w0)
+    for i, (w0, name) in enumerate(zip(w0s, solver_names)):
+        r = ocp.nlp.solve(w0, solver=name)
         results.append(r)
         _log(progress, f"  start {i + 1}/{len(w0s)}: {r.status}, objective {r.f:.6g}, {r.iterations} "
              f"iterations, {r.wall_time:.2f} s")
@@ -359,7 +503,7 @@ def solve_hzd_problem(problem: Problem, starts: int | None = None, seed: int | N
     history = [{"mesh": ocp.n, "cost": problem.cost, "status": res.status, "iterations": res.iterations,
                 "objective": res.f, "wall_time_s": res.wall_time, "checks_passed": report.passed}]
     return HZDSolveReport(problem=problem, solution=sol, checks=report, success=not reason,
-                          reason=reason, history=history, starts=starts_log, ocp=ocp)
+                          reason=reason, history=history, starts=starts_log, ocp=ocp, w=res.w)
 
 
 def hzd_summary(report: HZDSolveReport) -> dict:

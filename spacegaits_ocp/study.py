@@ -1,10 +1,15 @@
-"""The seed's study of the biped (seed 000, Sec. V B): three parts, each one command.
+"""The seed's study of the biped (seed 000, Sec. V B): four parts, each one command.
 
 - ``fig2``: the fixed-stiffness sweep of Fig. 2: the optimal cost at each fixed k
   (:data:`FIG2_STIFFNESS`, N/m) for J1, J2 and J3, normalised by the cost at k = 0, beside the
   jointly optimised k of ``comparison.csv`` (``spacegaits compare``).  Solved with
   :func:`spacegaits_ocp.sweep.run_sweep` into ``RESULTS/fig2_sweep/`` (finished cases are read
   back, so an interrupted study resumes).
+- ``fig2_hzd``: the same by hybrid zero dynamics, the seed's method (:func:`run_fig2_hzd`): per
+  cost, every k of :data:`FIG2_HZD_STIFFNESS` (Fig. 2's grid extended to 25 kN/m, where the HZD
+  joint optima lie) from a cold start and by continuation from the neighbouring k, and the k-free
+  problem for the joint optimum, into ``RESULTS/fig2_hzd_cases/`` (read back on resume); needs no
+  ``comparison.csv``.  About a minute with ``--workers 2``.
 - ``gamma``: the J3 weight: J3 with k free for each gamma of :data:`GAMMA_VALUES`, solved as a
   continuation (every gamma from cold starts *and* from the optimum of its neighbour, ascending
   then descending, then ascending from the least fixed-k J3 gait of Fig. 2), beside the J1- and J2-optimal gaits of ``comparison.csv``.
@@ -15,7 +20,7 @@ Each part writes ``RESULTS/<part>.md`` (table and the seed's finding in numbers)
 ``RESULTS/<part>.csv`` and ``RESULTS/<part>.png``.  The table code works on the rows
 (dicts) of ``sweep.csv`` / ``comparison.csv`` and is independent of any solve.
 
-Run: ``spacegaits study fig2|gamma|pose [--results results/biped] [--workers N] [--no-solve]``
+Run: ``spacegaits study fig2|fig2_hzd|gamma|pose [--results results/biped] [--workers N] [--no-solve]``
 (or ``python -m spacegaits_ocp.study ...``).
 """
 
@@ -36,8 +41,11 @@ from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.transcription.biped_gait import fixed_pose as fixed_pose_of
 
 COSTS = ("J1", "J2", "J3")
-#: Fig. 2: the base problem (its cost and stiffness.value are overridden per case).
+#: Fig. 2: the base problem (its cost and stiffness.value are overridden per case) ...
 FIG2_PROBLEM = "problems/biped_J1_k0.toml"
+#: ... with these changes: the shipped free-collocation Fig. 2 was solved without the presolve
+#: ladder that the file has since switched on for its own solve (``transcription.presolve``).
+FIG2_CHANGES = {"transcription.presolve": 0}
 #: Fixed stiffnesses [N/m], 0 to 7000 every 500 (spanning the jointly optimised 2300-4500 N/m),
 #: in an interleaved order so that an interrupted study still spans the whole range.
 FIG2_STIFFNESS = (0.0, 3500.0, 7000.0, 1500.0, 5000.0, 2500.0, 4500.0, 500.0, 6000.0, 1000.0, 3000.0,
@@ -210,7 +218,7 @@ class Fig2Curve:
 
 
 def fig2_curves(rows: list[dict], optima: dict | None = None, costs=COSTS,
-                key: str = "stiffness.value") -> list[Fig2Curve]:
+                key: str = "stiffness.value", optima_source: str = "comparison.csv") -> list[Fig2Curve]:
     """The normalised fixed-stiffness curves from the rows of the Fig. 2 sweep.
 
     Parameters
@@ -222,6 +230,8 @@ def fig2_curves(rows: list[dict], optima: dict | None = None, costs=COSTS,
     costs : sequence of str
     key : str
         The stiffness column [N/m].
+    optima_source : str
+        Where ``optima`` came from (the normalisation's label).
 
     Raises
     ------
@@ -253,7 +263,7 @@ def fig2_curves(rows: list[dict], optima: dict | None = None, costs=COSTS,
         zero = [(J[i], "this sweep") for i, k in enumerate(ks) if k == 0.0 and ok[i]]
         opt0 = optima.get((cost, "zero"))
         if opt0 is not None and opt0.success:
-            zero.append((opt0.J[cost], "comparison.csv"))
+            zero.append((opt0.J[cost], optima_source))
         if not zero:
             raise ValueError(f"{cost}: no successful k = 0 optimum to normalise by")
         ref, ref_src = min(zero)
@@ -271,7 +281,7 @@ def _g(v, digits: int = 4) -> str:
     return f"{v:.{digits}g}"
 
 
-def fig2_findings(curves: list[Fig2Curve]) -> list[str]:
+def fig2_findings(curves: list[Fig2Curve], optima_source: str = "comparison.csv") -> list[str]:
     """The seed's claims about Fig. 2, in numbers, one paragraph per cost."""
     lines = []
     for c in curves:
@@ -280,7 +290,7 @@ def fig2_findings(curves: list[Fig2Curve]) -> list[str]:
         head = (f"**{c.cost}:** least fixed-k cost {_g(c.J[i])} at k = {c.k[i]:g} N/m "
                 f"({_g(c.normalised[i], 3)} of J(k = 0) = {_g(c.reference)}); ")
         if c.joint_k is None:
-            lines.append(head + "no joint optimum in comparison.csv to compare with.")
+            lines.append(head + f"no joint optimum in {optima_source} to compare with.")
             continue
         inside = lo <= c.joint_k <= hi
         head += (f"jointly optimised k = {c.joint_k:.0f} N/m with J = {_g(c.joint_J)} "
@@ -314,19 +324,24 @@ def fig2_findings(curves: list[Fig2Curve]) -> list[str]:
     return lines
 
 
-def fig2_markdown(curves: list[Fig2Curve], failed: list[str]) -> str:
-    """fig2.md: the table (each cost and its ratio to J(k = 0)) and the findings."""
+def fig2_markdown(curves: list[Fig2Curve], failed: list[str], title: str | None = None,
+                  intro: str | None = None, extra: list[str] = (), optima_source: str = "comparison.csv") -> str:
+    """fig2.md: the table (each cost and its ratio to J(k = 0)) and the findings.  ``title`` and
+    ``intro`` replace the free-collocation study's heading and description, ``extra`` paragraphs
+    follow the findings (the HZD study's, :func:`fig2_hzd_markdown`)."""
     ks = sorted({float(k) for c in curves for k in c.k})
     head = "| k [N/m] | " + " | ".join(f"{c.cost} | {c.cost} / {c.cost}(0)" for c in curves) + " |"
-    lines = ["# Fig. 2 of seed 000: optimal cost at fixed leg stiffness", "",
-             "Generated by `spacegaits study fig2`; do not edit by hand. Each fixed k solved by free "
-             f"collocation from problems/biped_J1_k0.toml (cost and stiffness.value set per case): a cold "
-             f"sweep ({FIG2_STARTS} start(s); J2 also from the J3 optimum; fig2_sweep/, `spacegaits sweep`) "
-             f"and a continuation (the grid k nearest to the joint k from {FIG2_ANCHOR_STARTS} starts, "
-             "then outwards, each k from one cold start and its neighbour's optimum; fig2_cases/); the "
-             "lower successful optimum at each k is kept. Ratios to the "
-             "lowest known k = 0 optimum; the jointly optimised k and its cost from comparison.csv "
-             "(`spacegaits compare`). A value in parentheses failed its solve or a check.", "",
+    if intro is None:
+        intro = ("Generated by `spacegaits study fig2`; do not edit by hand. Each fixed k solved by free "
+                 f"collocation from problems/biped_J1_k0.toml (cost and stiffness.value set per case, "
+                 "transcription.presolve = 0): a cold "
+                 f"sweep ({FIG2_STARTS} start(s); J2 also from the J3 optimum; fig2_sweep/, `spacegaits sweep`) "
+                 f"and a continuation (the grid k nearest to the joint k from {FIG2_ANCHOR_STARTS} starts, "
+                 "then outwards, each k from one cold start and its neighbour's optimum; fig2_cases/); the "
+                 "lower successful optimum at each k is kept. Ratios to the "
+                 "lowest known k = 0 optimum; the jointly optimised k and its cost from comparison.csv "
+                 "(`spacegaits compare`). A value in parentheses failed its solve or a check.")
+    lines = [title or "# Fig. 2 of seed 000: optimal cost at fixed leg stiffness", "", intro, "",
              head, "|" + "---|" * (1 + 2 * len(curves))]
     for k in ks:
         cells = [f"{k:g}"]
@@ -361,7 +376,9 @@ def fig2_markdown(curves: list[Fig2Curve], failed: list[str]) -> str:
     lines += ["## The seed's finding, in numbers", "",
               "Seed: the fixed-k curves verify Table II (the triangles of the joint optima) and the "
               "jointly optimised stiffnesses agree with the least-cost regions of the curves.", ""]
-    for para in fig2_findings(curves):
+    for para in fig2_findings(curves, optima_source):
+        lines += [para, ""]
+    for para in extra:
         lines += [para, ""]
     if failed:
         lines += ["Cases that failed (not used for the minima): " + "; ".join(failed), ""]
@@ -408,7 +425,7 @@ def fig2_chain(cost: str, results: str, joint_k: float | None, progress=None, gr
     from spacegaits_ocp.models.biped import build_biped
 
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    base = problem_file.load(FIG2_PROBLEM)
+    base = fig2_base()
     model = build_biped()
     solved: dict[float, StudyCase] = {}
     rows = []
@@ -444,7 +461,7 @@ def run_fig2(results: Path, workers: int = 1, solve: bool = True, progress=print
     joint = {c: (optima[(c, "free")].k if (c, "free") in optima else None) for c in COSTS}
     chain_rows: list[dict] = []
     if solve:
-        base = problem_file.load(FIG2_PROBLEM)
+        base = fig2_base()
         run_sweep(base, [Setting("stiffness.value", FIG2_STIFFNESS), Setting("cost", COSTS)], sweep_dir,
                   workers=workers, starts=FIG2_STARTS, progress=progress)
         if workers > 1:
@@ -478,9 +495,267 @@ def _read_chain_rows(results: Path) -> list[dict]:
     return rows
 
 
+# --------------------------------------------------------------------------- Fig. 2 by HZD
+#: Fig. 2 by hybrid zero dynamics (the seed's method): per cost, the fixed-k base problem (its
+#: stiffness.value set per case) and the k-free problem of the joint optimum.
+FIG2_HZD_PROBLEMS = {c: f"problems/biped_hzd_{c}_k0.toml" for c in COSTS}
+FIG2_HZD_JOINT = {c: f"problems/biped_hzd_{c}_kfree.toml" for c in COSTS}
+#: Fixed stiffnesses [N/m]: Fig. 2's grid (:data:`FIG2_STIFFNESS`, 0 to 7000 every 500) and
+#: beyond it to 25 kN/m, where the HZD joint optima of J1 (~8.7 kN/m) and J3 (~22.6 kN/m) lie.
+FIG2_HZD_STIFFNESS = FIG2_STIFFNESS + (8000.0, 9000.0, 10000.0, 12500.0, 15000.0, 20000.0, 25000.0)
+#: Cold starts per fixed-k case (the analytic guess; the continuation adds the neighbour's optimum).
+FIG2_HZD_STARTS = 1
+#: Seed 000, Table II (HZD): J at k = 0 and at the jointly optimised k.
+SEED_TABLE2 = {"J1": (209.27, 7.587), "J2": (0.0726, 0.0578), "J3": (1.2976, 0.1437)}
+FIG2_HZD_TITLE = "# Fig. 2 of seed 000 by hybrid zero dynamics: optimal cost at fixed leg stiffness"
+
+
+def _guess_digest(blocks: dict | None) -> str | None:
+    if not blocks:
+        return None
+    h = hashlib.sha1()
+    for name in sorted(blocks):
+        h.update(name.encode())
+        h.update(np.ascontiguousarray(blocks[name], dtype=float).tobytes())
+    return h.hexdigest()
+
+
+@dataclass
+class HZDCase:
+    """One solved HZD problem of the study: its summary.json and its decision vector by block
+    (``blocks``, for continuation starts; stored in ``study_case.json``)."""
+
+    summary: dict
+    blocks: dict
+    wall: float = 0.0
+
+    @property
+    def success(self) -> bool:
+        return bool(self.summary["success"])
+
+    def cost(self, cost: str) -> float:
+        return float(self.summary["costs"][cost])
+
+    @property
+    def k(self) -> float:
+        return float(self.summary["design"]["k"])
+
+
+def solve_hzd_case(prob, out_dir: Path, starts: int, guess: dict | None = None, model=None, hzd=None,
+                   ocps: dict | None = None, reuse: bool = True, solve: bool = True, progress=None) -> HZDCase:
+    """Solve the HZD problem ``prob`` from ``starts`` cold starts and, when given, from ``guess``
+    (another case's blocks, its ``k`` included; IPOPT's warm-start options) into ``out_dir``
+    (summary.json, trajectory.csv, study_case.json with the decision vector), or read it back when
+    ``study_case.json`` records the same problem values, starts and guess.  ``ocps`` keeps the
+    NLPs of earlier cases by stiffness mode (a fixed-k NLP serves every fixed k).  With ``solve``
+    False a case that is not on disk is an :class:`InputError`."""
+    from spacegaits_ocp.solve_hzd import solve_hzd_problem, write_hzd_results
+
+    out_dir = Path(out_dir)
+    marker = out_dir / "study_case.json"
+    stamp = {"problem": prob.digest(), "starts": starts, "guess": _guess_digest(guess)}
+    if reuse and marker.is_file() and (out_dir / "summary.json").is_file():
+        info = json.loads(marker.read_text())
+        if all(info.get(k) == v for k, v in stamp.items()):
+            return HZDCase(json.loads((out_dir / "summary.json").read_text()),
+                           {k: np.array(v) for k, v in info["blocks"].items()}, info.get("wall_time_s", 0.0))
+    if not solve:
+        raise InputError(str(out_dir), "study_case.json", "missing or stale", "a solved case (run without --no-solve)")
+    t0 = time.perf_counter()
+    ocps = {} if ocps is None else ocps
+    mode = prob["stiffness"]["mode"]
+    report = solve_hzd_problem(prob, starts=starts, model=model, hzd=hzd, guesses=[guess] if guess else [],
+                               warm=True, ocp=ocps.get(mode), progress=progress)
+    ocps[mode] = report.ocp
+    summary = write_hzd_results(report, out_dir, plots=False)
+    wall = time.perf_counter() - t0
+    blocks = report.blocks()
+    marker.write_text(json.dumps({**stamp, "wall_time_s": wall, "blocks": {k: v.tolist() for k, v in blocks.items()}})
+                      + "\n")
+    return HZDCase(summary, blocks, wall)
+
+
+def _better(a: HZDCase | None, b: HZDCase | None, cost: str) -> HZDCase | None:
+    """The lower successful of two cases (a successful one before a failed one)."""
+    cands = [c for c in (a, b) if c is not None]
+    if not cands:
+        return None
+    return min(cands, key=lambda c: (not c.success, c.cost(cost)))
+
+
+def _hzd_row(cost: str, k: float, case: HZDCase, source: str) -> dict:
+    s = case.summary
+    return {"cost": cost, "stiffness.value": k, "success": bool(s["success"]), "reason": s.get("reason"),
+            **{c: s["costs"][c] for c in COSTS}, "source": source}
+
+
+def fig2_hzd_chain(cost: str, results: str, grid=FIG2_HZD_STIFFNESS, changes: dict | None = None,
+                   progress=None, solve: bool = True) -> dict:
+    """The HZD Fig. 2 cases of one cost, in ``results/fig2_hzd_cases/<cost>/``:
+
+    1. ``cold/k=<k>/``: every grid k from :data:`FIG2_HZD_STARTS` cold start(s) (the analytic
+       guess; at k = 0 this is the problem biped_hzd_<cost>_k0);
+    2. ``kfree/``: the problem biped_hzd_<cost>_kfree from its analytic guess and from the least
+       cold fixed-k gait;
+    3. ``continuation/k=<k>/``: the grid k nearest to that joint optimum from the joint gait, then
+       outwards, each k from the lower optimum (cold or continuation) of its neighbour towards it;
+    4. ``kfree_from_best/``: when a fixed-k optimum is below the joint one, the k-free problem
+       from that gait (the joint optimum is the lower of 2 and 4).
+
+    Returns ``{"rows": sweep.csv-like rows (sources "cold start" and "continuation"), "joint":
+    summary of the joint optimum, "wall_time_s": of this call, "case_time_s": the cases' own solve
+    times (as first solved)}``.  With ``solve`` False every case is read back (:func:`solve_hzd_case`).
+    ``grid`` [N/m] and ``changes`` (further problem changes, e.g. a coarse quadrature for tests)
+    default to the study's."""
+    from spacegaits_ocp import problem as problem_file
+    from spacegaits_ocp.models.biped import build_biped
+    from spacegaits_ocp.models.biped_hzd import build_biped_hzd
+
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    t0 = time.perf_counter()
+    changes = dict(changes or {})
+    base = problem_file.load(FIG2_HZD_PROBLEMS[cost])
+    joint_prob = problem_file.load(FIG2_HZD_JOINT[cost])
+    if changes:
+        base, joint_prob = base.with_changes(changes), joint_prob.with_changes(changes)
+    model = build_biped()
+    hzd = build_biped_hzd(model, base["transcription"]["bezier_degree"])
+    root = Path(results) / "fig2_hzd_cases" / cost
+    kw = {"model": model, "hzd": hzd, "ocps": {}, "solve": solve}
+
+    def say(msg):
+        _say(progress, f"fig2 hzd {cost}: {msg}")
+
+    def problem_at(k):
+        return base.with_changes({"stiffness.value": k}, name=f"{base.name}__k={k:g}")
+
+    grid = sorted(float(k) for k in grid)
+    cold = {}
+    for k in grid:
+        cold[k] = solve_hzd_case(problem_at(k), root / "cold" / f"k={k:g}", FIG2_HZD_STARTS, **kw)
+        say(f"cold k = {k:g} N/m: J = {cold[k].cost(cost):.5g}" + ("" if cold[k].success else " FAILED"))
+
+    def least(cases):
+        ok = [c for c in cases if c.success]
+        return min(ok, key=lambda c: c.cost(cost)) if ok else None
+
+    best_cold = least(cold.values())
+    joint = solve_hzd_case(joint_prob, root / "kfree", 1, best_cold.blocks if best_cold else None, **kw)
+    say(f"k free: J = {joint.cost(cost):.5g} at k = {joint.k:.0f} N/m")
+    cont: dict[float, HZDCase] = {}
+    for k, nb in continuation_order(grid, anchor_stiffness(grid, joint.k)):
+        guess = joint.blocks if nb is None else _better(cold[nb], cont[nb], cost).blocks
+        cont[k] = solve_hzd_case(problem_at(k), root / "continuation" / f"k={k:g}", 0, guess, **kw)
+        say(f"continuation k = {k:g} N/m (from {'the joint optimum' if nb is None else f'k = {nb:g}'}): "
+            f"J = {cont[k].cost(cost):.5g}" + ("" if cont[k].success else " FAILED"))
+    best = least([_better(cold[k], cont[k], cost) for k in grid])
+    if best is not None and (not joint.success or best.cost(cost) < joint.cost(cost)):
+        from_best = solve_hzd_case(joint_prob, root / "kfree_from_best", 0, best.blocks, **kw)
+        say(f"k free from the k = {best.k:g} gait: J = {from_best.cost(cost):.5g} at k = {from_best.k:.0f} N/m")
+        joint = _better(joint, from_best, cost)
+    rows = [_hzd_row(cost, k, cold[k], "cold start") for k in grid]
+    rows += [_hzd_row(cost, k, cont[k], "continuation") for k in grid]
+    cases = list(cold.values()) + list(cont.values()) + [joint]
+    return {"rows": rows, "joint": joint.summary, "wall_time_s": time.perf_counter() - t0,
+            "case_time_s": sum(c.wall for c in cases)}
+
+
+def _summary_optimum(cost: str, case: str, s: dict) -> Optimum:
+    return Optimum(cost, case, bool(s["success"]), dict(s["costs"]), float(s["design"]["k"]))
+
+
+def fig2_hzd_seed_comparison(curves: list[Fig2Curve]) -> list[str]:
+    """The seed's Table II (HZD) beside this study's k = 0 and joint optima, one line per cost."""
+    lines = ["Seed 000, Table II (HZD, Bezier M = 4) beside this study (same transcription): "]
+    parts = []
+    for c in curves:
+        J0, Jk = SEED_TABLE2[c.cost]
+        mine = "-" if c.joint_J is None else \
+            f"{_g(c.joint_J)} at k = {c.joint_k:.0f} N/m, ratio {_g(c.joint_normalised, 3)}"
+        parts.append(f"{c.cost}: seed {_g(J0)} -> {_g(Jk)} (ratio {_g(Jk / J0, 3)}); here {_g(c.reference)} -> {mine}")
+    return [lines[0] + "; ".join(parts) + ". The seed's Fig. 2 spans k up to its joint optima; the grid here "
+            "extends Fig. 2's 0-7000 N/m to 25 kN/m for the same reason."]
+
+
+def fig2_hzd_markdown(curves: list[Fig2Curve], failed: list[str], grid) -> str:
+    """fig2_hzd.md: :func:`fig2_markdown` with the HZD study's description and Table II beside the seed's."""
+    intro = ("Generated by `spacegaits study fig2_hzd`; do not edit by hand. Each fixed k solved by hybrid "
+             "zero dynamics (Bezier virtual constraints, problems/biped_hzd_<cost>_k0.toml with stiffness.value "
+             f"set per case) over {len(grid)} stiffnesses ({min(grid):g} to {max(grid):g} N/m: Fig. 2's grid and "
+             f"beyond): a cold start ({FIG2_HZD_STARTS} analytic guess, as the first start of "
+             "biped_hzd_<cost>_k0; fig2_hzd_cases/<cost>/cold/) and a continuation (the "
+             "grid k nearest to the joint k from the joint optimum, then outwards, each k from the lower optimum "
+             "of its neighbour, IPOPT warm-started; fig2_hzd_cases/<cost>/continuation/); the lower successful "
+             "optimum at each k is kept. Ratios to the k = 0 optimum; the jointly optimised k and its cost: "
+             "biped_hzd_<cost>_kfree from its analytic guess and from the least cold fixed-k gait, and again "
+             "from the least fixed-k gait of the whole curve when that is lower (the lower kept). A value in "
+             "parentheses failed its solve or a check.")
+    return fig2_markdown(curves, failed, title=FIG2_HZD_TITLE, intro=intro,
+                         extra=fig2_hzd_seed_comparison(curves), optima_source="biped_hzd_<cost>_kfree")
+
+
+def run_fig2_hzd(results: Path, workers: int = 1, solve: bool = True, progress=print, grid=FIG2_HZD_STIFFNESS,
+                 changes: dict | None = None) -> list[Fig2Curve]:
+    """Solve (or, with ``solve`` False, only read back) the HZD Fig. 2 study
+    (:func:`fig2_hzd_chain`, one process per cost, at most ``workers`` at once) and write
+    fig2_hzd.md, fig2_hzd.csv, fig2_hzd.png.  ``grid`` and ``changes`` as in the chain."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from spacegaits_ocp.plots.study import plot_fig2
+
+    results = Path(results)
+    t0 = time.perf_counter()
+    if solve:
+        results.mkdir(parents=True, exist_ok=True)
+        _warm_hzd_kernels(progress)
+    elif not (results / "fig2_hzd_cases").is_dir():
+        raise InputError(str(results), "fig2_hzd_cases", "missing", "solved cases (run without --no-solve)")
+    order = ("J3", "J2", "J1")  # the slowest first: with 2 workers the third runs beside the shorter
+    if workers > 1 and solve:
+        with ProcessPoolExecutor(max_workers=min(workers, len(COSTS))) as pool:
+            futs = {c: pool.submit(fig2_hzd_chain, c, str(results), grid, changes) for c in order}
+            out = {c: futs[c].result() for c in order}
+    else:
+        out = {c: fig2_hzd_chain(c, str(results), grid, changes, progress, solve=solve) for c in order}
+    for c in order:
+        _say(progress, f"fig2 hzd {c}: {len(out[c]['rows'])} fixed-k cases and the joint optimum, "
+                       f"{out[c]['wall_time_s']:.1f} s in this run ({out[c]['case_time_s']:.1f} s when solved)")
+    rows = [r for c in COSTS for r in out[c]["rows"]]
+    optima = {(c, "free"): _summary_optimum(c, "free", out[c]["joint"]) for c in COSTS}
+    curves = fig2_curves(rows, optima, optima_source="biped_hzd_<cost>_kfree")
+    failed = [f"{r['cost']} k = {r['stiffness.value']:g} ({r['source']}): {r.get('reason')}"
+              for r in rows if not r.get("success")]
+    (results / "fig2_hzd.md").write_text(fig2_hzd_markdown(curves, failed, sorted(set(grid))))
+    write_fig2_csv(curves, results / "fig2_hzd.csv")
+    plot_fig2(curves, results / "fig2_hzd.png",
+              title="Optimal cost at fixed stiffness by HZD (seed 000, Fig. 2); hollow: failed case")
+    _say(progress, f"fig2 hzd: {time.perf_counter() - t0:.1f} s wall")
+    return curves
+
+
+def _warm_hzd_kernels(progress) -> None:
+    """Compile the HZD kernels once in this process (before any worker needs them)."""
+    from spacegaits_ocp import problem as problem_file
+    from spacegaits_ocp.models.biped import BipedParameters, build_biped
+    from spacegaits_ocp.models.biped_hzd import build_biped_hzd
+    from spacegaits_ocp.transcription.hzd import hzd_kernels
+
+    prob = problem_file.load(FIG2_HZD_PROBLEMS["J1"])
+    if prob["solver"]["compile"] != "auto":
+        return
+    model = build_biped()
+    k = hzd_kernels(model, build_biped_hzd(model, prob["transcription"]["bezier_degree"]),
+                    BipedParameters(**prob["robot"]), compile=True)
+    if k.seconds:
+        _say(progress, f"fig2 hzd: compiled the HZD kernels in {k.seconds:.0f} s (cached for later runs)")
+
+
 # --------------------------------------------------------------------------- solved cases on disk
-def _digest(prob) -> str:
-    return hashlib.sha1(json.dumps(prob.values, sort_keys=True, default=str).encode()).hexdigest()
+def fig2_base():
+    """The free-collocation Fig. 2 base problem: :data:`FIG2_PROBLEM` with :data:`FIG2_CHANGES`."""
+    from spacegaits_ocp import problem as problem_file
+
+    return problem_file.load(FIG2_PROBLEM).with_changes(FIG2_CHANGES)
 
 
 @dataclass
@@ -502,7 +777,7 @@ def solve_case(prob, out_dir: Path, starts: int, also_from=(), reuse: bool = Tru
 
     out_dir = Path(out_dir)
     marker = out_dir / "study_case.json"
-    stamp = {"problem": _digest(prob), "starts": starts}
+    stamp = {"problem": prob.digest(), "starts": starts}
     if reuse and marker.is_file() and (out_dir / "summary.json").is_file():
         info = json.loads(marker.read_text())
         if all(info.get(k) == v for k, v in stamp.items()):
@@ -676,7 +951,7 @@ def _family_pass(results: Path, base, order, case_dir, changes, model, progress)
     if not rows:
         return
     k = min(rows, key=lambda r: r["J"])["k"]
-    fixed = problem_file.load(FIG2_PROBLEM).with_changes(
+    fixed = fig2_base().with_changes(
         {**(changes or {}), "cost": "J3", "stiffness.value": k}, name=f"biped_J3_fixed_k={k:g}")
     missing = any(not (case_dir[g] / "fig2_seeded" / "summary.json").is_file() for g in order)
     seed = solve_case(fixed, Path(results) / "gamma_cases" / f"fig2_seed_k={k:g}", 1, model=model,
@@ -907,7 +1182,7 @@ def run_pose(results: Path, solve: bool = True, progress=print, changes: dict | 
 
 
 # --------------------------------------------------------------------------- command line
-PARTS = ("fig2", "gamma", "pose")
+PARTS = ("fig2", "fig2_hzd", "gamma", "pose")
 
 
 def _say(progress, msg: str) -> None:
@@ -922,6 +1197,8 @@ def run(part: str, results: Path = Path("results/biped"), workers: int = 1, solv
     if part not in PARTS:
         raise InputError("command line", "part", part, "one of " + ", ".join(PARTS))
     results = Path(results)
+    if part == "fig2_hzd":  # self-contained: solves its own k = 0 and k-free HZD optima
+        return run_fig2_hzd(results, workers=workers, solve=solve, progress=progress)
     if not known_optima(results):
         raise InputError(str(results), "comparison.csv", "missing", "a directory with the results of "
                          "`spacegaits compare problems/biped_J1_kfree.toml --out DIR` (--results DIR)")

@@ -196,3 +196,132 @@ def test_solve_and_write_outputs(tmp_path):
                                                         - summary["bezier"]["theta_plus"])
     np.testing.assert_allclose(bezier_values(a, s).T, q[:, :4], atol=1e-8)
     assert summary["costs"]["J1"] == pytest.approx(summary["zero_dynamics"]["costs_dense_simpson"]["J1"], rel=1e-4)
+
+
+# ------------------------------------------------------------------ kernels and the fast checks
+def _nlp_derivatives(ocp, w, lam):
+    """f, g, grad f, jac g, hess of the Lagrangian of the built IPOPT solver (dense arrays)."""
+    import casadi as ca
+
+    S = ocp.nlp._solvers["default"]
+    out = {}
+    for name in ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l"):
+        f = S.get_function(name)
+        args = [w, np.zeros(0)] + ([1.0, lam] if name == "nlp_hess_l" else [])
+        res = f(*args)
+        res = res if isinstance(res, (list, tuple)) else [res]
+        out[name] = [np.array(ca.densify(ca.DM(r))) for r in res]
+    return out
+
+
+def test_compiled_kernels_give_the_sx_nlp_values_and_derivatives(model, hzd):
+    """The NLP over the compiled impact and node kernels (MX) and the one over their SX Functions
+    (expanded) agree in f, g and every derivative IPOPT uses (J3, k free: every block)."""
+    from spacegaits_ocp.solve import ipopt_options
+    from spacegaits_ocp.transcription import kernels
+    from spacegaits_ocp.transcription.hzd import BipedHZDOCP
+
+    if not kernels.compiler_available():
+        pytest.skip("no C compiler")
+    prob = load(ROOT / "problems" / "biped_hzd_J3_kfree.toml")
+    rng = np.random.default_rng(3)
+    vals = {}
+    for compiled in (True, False):
+        ocp = BipedHZDOCP(prob, model, hzd, compile=compiled)
+        assert ocp.kernels.compiled == compiled and ocp.expand == (not compiled)
+        ocp.nlp.build_solver(ipopt_options(prob), expand=ocp.expand)
+        if compiled:
+            w = ocp.guess_from_shape(ocp.random_shape(rng)) / ocp.nlp._wscale
+            lam = rng.normal(size=ocp.nlp._gscale.size)
+        vals[compiled] = _nlp_derivatives(ocp, w, lam)
+    for name, outs in vals[True].items():
+        for a, b in zip(outs, vals[False][name]):
+            assert a.shape == b.shape
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * max(1.0, np.abs(b).max()), err_msg=name)
+
+
+def test_node_kernel_on_the_surface_is_the_manifold(model, hzd):
+    """The node kernel at (q, dq, ddq) of the Bezier surface (formed from the basis matrices as the
+    transcription does) gives the manifold Function's u, unactuated residual, alpha1 and G_5."""
+    from spacegaits_ocp.models.biped_hzd import bezier_derivative_matrices
+    from spacegaits_ocp.transcription.hzd import hzd_kernels
+
+    par = BipedParameters()
+    K = hzd_kernels(model, hzd, par, compile=False)
+    k = 2500.0
+    p = par.vector(k)
+    inv = hzd.invariance(a_free=_walking_coefficients(0.3), theta_minus=0.3, p=p)
+    a, th_p, th_m = np.array(inv["a"]), float(inv["theta_plus"]), 0.3
+    s = np.array([0.0, 0.13, 0.5, 0.91, 1.0])
+    B, dB, ddB = bezier_derivative_matrices(4, s)
+    span = th_m - th_p
+    for j, (thd, thdd) in enumerate(zip((1.2, 0.8, 1.5, 0.9, 1.1), (-2.0, 0.5, 3.0, -1.0, 0.0))):
+        theta = th_p + s[j] * span
+        qb, dqb, ddqb = (np.array(v).ravel() for v in hzd.virtual_constraint(a, th_p, th_m, theta))
+        np.testing.assert_allclose(a @ B[j], qb, atol=1e-13)
+        np.testing.assert_allclose(a @ dB[j] / span, dqb, atol=1e-12)
+        np.testing.assert_allclose(a @ ddB[j] / span**2, ddqb, atol=1e-10)
+        q = np.r_[qb, theta]
+        dq = np.r_[dqb * thd, thd]
+        ddq = np.r_[ddqb * thd**2 + dqb * thdd, thdd]
+        u, unact, d5, g5, *_ = (np.array(v).ravel() for v in K.node(q, dq, ddq, k))
+        _, _, u_m, unact_m, alpha1_m, g5_m = (np.array(v).ravel() for v in
+                                              hzd.manifold(a, th_p, th_m, theta, thd, thdd, p))
+        np.testing.assert_allclose(u, u_m, rtol=1e-12, atol=1e-9)
+        assert unact[0] == pytest.approx(unact_m[0], rel=1e-12, abs=1e-9)
+        assert d5 @ np.r_[dqb, 1.0] == pytest.approx(alpha1_m[0], rel=1e-12)
+        assert g5[0] == pytest.approx(g5_m[0], rel=1e-12)
+
+
+def test_guess_completion_satisfies_the_lifted_power_constraints(model, hzd):
+    """The analytic guess carries the node powers and slacks of its own gait: the zd.power and
+    power_split rows of g vanish there."""
+    from spacegaits_ocp.solve import ipopt_options
+    from spacegaits_ocp.transcription.hzd import BipedHZDOCP
+
+    prob = load(ROOT / "problems" / "biped_hzd_J2_k0.toml")
+    ocp = BipedHZDOCP(prob, model, hzd, compile=False)
+    ocp.nlp.build_solver(ipopt_options(prob), expand=False)
+    w = ocp.guess_from_shape(ocp.default_shape())
+    g = np.array(ocp.nlp._solvers["default"].get_function("nlp_g")(w / ocp.nlp._wscale, [])).ravel()
+    g = g * ocp.nlp._gscale
+    groups = {name: (off, size) for name, off, size in ocp.nlp.constraint_groups()}
+    for name in ("zd.power", "single_support.power_split"):
+        off, size = groups[name]
+        assert np.max(np.abs(g[off:off + size])) < 1e-12, name
+    b = ocp.nlp.blocks["zd.power"]
+    assert np.max(np.abs(w[b.offset:b.offset + b.size])) > 1e-3  # the gait's powers, not the zero init
+
+
+def test_compile_never_gives_the_same_optimum():
+    """``solver.compile = "never"`` (SX Functions, expanded NLP) solves to the compiled optimum."""
+    from spacegaits_ocp.solve_hzd import solve_hzd_problem
+
+    prob = load(ROOT / "problems" / "biped_hzd_J2_k0.toml").with_changes({"solver.compile": "never"})
+    rep = solve_hzd_problem(prob, starts=1)
+    assert not rep.ocp.kernels.compiled and rep.ocp.expand
+    assert rep.success, rep.reason
+    ref = solved_hzd("biped_hzd_J2_k0").solution.costs["J2"]
+    assert rep.solution.costs["J2"] == pytest.approx(ref, rel=1e-7)
+
+
+def test_buffered_checks_equal_the_reference_implementations():
+    """The HZD checks' buffered closed loop and the passive-energy check with the compiled stance
+    ODE give the values of :class:`ClosedLoop` and of the check with the SX ODE (same
+    integrations)."""
+    from spacegaits_ocp.analysis.checks import passive_energy_check
+    from spacegaits_ocp.simulate.biped_closed_loop import ClosedLoop, VirtualConstraints
+    from spacegaits_ocp.solve_hzd import FastClosedLoop
+
+    rep = solved_hzd("biped_hzd_J1_kfree")
+    sol = rep.solution
+    ref = passive_energy_check(sol, 1e-7)
+    fast = passive_energy_check(sol, 1e-7, ode=sol.check_fns.ode)
+    assert (fast.name, fast.tolerance, fast.unit) == (ref.name, ref.tolerance, ref.unit)
+    assert fast.value == pytest.approx(ref.value, rel=1e-9, abs=1e-15)
+    vc = VirtualConstraints(a=sol.a, theta_plus=sol.theta_plus, theta_minus=sol.theta_minus, source="hzd")
+    steps = [cls(sol.model, sol.hzd, vc, sol.p, sol.step_length).step(sol.X[:, 0], 1.5 * sol.step_time, 120)
+             for cls in (ClosedLoop, FastClosedLoop)]
+    assert steps[0].ended == steps[1].ended == "touchdown"
+    assert steps[1].duration == pytest.approx(steps[0].duration, rel=1e-12)
+    np.testing.assert_allclose(steps[1].x, steps[0].x, rtol=0, atol=1e-12)

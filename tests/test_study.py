@@ -261,3 +261,60 @@ def test_study_part_regenerates_from_the_problem_files(part, tmp_path, monkeypat
     out = study.run(part, tmp_path, workers=1, progress=None)
     assert (tmp_path / f"{part}.md").is_file() and (tmp_path / f"{part}.png").is_file()
     assert out
+
+
+# --------------------------------------------------------------------------- Fig. 2 by HZD
+#: A coarse HZD quadrature (not accurate enough for every check to pass).
+COARSE_HZD = {"transcription.intervals": 10}
+
+
+def test_fig2_hzd_chain_continues_from_neighbours_and_reads_back(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    grid = (0.0, 4000.0, 8000.0)
+    out = study.fig2_hzd_chain("J1", str(tmp_path), grid=grid, changes=COARSE_HZD)
+    rows = out["rows"]
+    assert [(r["source"], r["stiffness.value"]) for r in rows] == \
+        [("cold start", k) for k in grid] + [("continuation", k) for k in grid]
+    root = tmp_path / "fig2_hzd_cases" / "J1"
+    joint_k = out["joint"]["design"]["k"]
+    anchor = study.anchor_stiffness(grid, json.loads((root / "kfree" / "summary.json").read_text())["design"]["k"])
+    for k in grid:
+        cold = json.loads((root / "cold" / f"k={k:g}" / "study_case.json").read_text())
+        cont = json.loads((root / "continuation" / f"k={k:g}" / "study_case.json").read_text())
+        assert cold["starts"] == 1 and cold["guess"] is None
+        assert cont["starts"] == 0 and cont["guess"] is not None  # only the neighbour's (or joint) optimum
+        assert json.loads((root / "cold" / f"k={k:g}" / "summary.json").read_text())["design"]["k"] == k
+    # the anchor starts from the joint optimum's blocks, the next k from the better one at the anchor
+    kfree = json.loads((root / "kfree" / "study_case.json").read_text())
+    blocks = {n: np.array(v) for n, v in kfree["blocks"].items()}
+    assert json.loads((root / "continuation" / f"k={anchor:g}" / "study_case.json").read_text())["guess"] \
+        == study._guess_digest(blocks)
+    # the joint optimum is no costlier than any successful fixed-k optimum
+    ok = [r["J1"] for r in rows if r["success"]]
+    if ok and out["joint"]["success"]:
+        assert out["joint"]["costs"]["J1"] <= min(ok) * (1 + 1e-6)
+    assert joint_k >= -1e-3  # k >= 0 up to IPOPT's bound tolerance (scaled by 1e4)
+    # read back, not solved again (solve=False raises for a missing case)
+    again = study.fig2_hzd_chain("J1", str(tmp_path), grid=grid, changes=COARSE_HZD, solve=False)
+    assert [r["J1"] for r in again["rows"]] == [r["J1"] for r in rows]
+    with pytest.raises(InputError, match="study_case.json"):
+        study.fig2_hzd_chain("J1", str(tmp_path), grid=grid + (2000.0,), changes=COARSE_HZD, solve=False)
+
+
+def test_fig2_hzd_markdown_states_the_findings_and_table2_beside_the_seed():
+    rows = [{"cost": "J1", "stiffness.value": k, "success": True, "J1": J, "J2": 1.0, "J3": 1.0, "source": src}
+            for k, J in ((0.0, 250.0), (5000.0, 45.0), (10000.0, 43.0)) for src in ("cold start", "continuation")]
+    optima = {("J1", "free"): study.Optimum("J1", "free", True, {"J1": 42.8, "J2": 1, "J3": 1}, 8700.0)}
+    curves = study.fig2_curves(rows, optima, costs=("J1",), optima_source="biped_hzd_<cost>_kfree")
+    text = study.fig2_hzd_markdown(curves, [], (0.0, 5000.0, 10000.0))
+    assert text.startswith(study.FIG2_HZD_TITLE) and "`spacegaits study fig2_hzd`" in text
+    assert "| 10000 | 43 | 0.172 |" in text and "J1 k = 8700" in text
+    assert "jointly optimised k = 8700 N/m with J = 42.8 (0.171 of J(k = 0))" in text
+    assert "J1: seed 209.3 -> 7.587 (ratio 0.0363); here 250 -> 42.8 at k = 8700 N/m, ratio 0.171" in text
+    assert "lies in the least-cost region" in text
+
+
+def test_study_parts_include_fig2_hzd_and_it_needs_no_comparison(tmp_path):
+    assert "fig2_hzd" in study.PARTS
+    with pytest.raises(InputError, match="fig2_hzd_cases"):  # nothing solved yet, and no comparison.csv needed
+        study.run("fig2_hzd", tmp_path, solve=False)

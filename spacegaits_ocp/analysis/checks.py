@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from spacegaits_ocp.simulate.fast_function import FastFunction
 from spacegaits_ocp.simulate.reintegrate import Reintegration, integrate_passive, reintegrate
 from spacegaits_ocp.solution import Solution
 
@@ -166,11 +167,18 @@ def impulse_checks(sol: Solution) -> dict[str, Check]:
     }
 
 
-def passive_energy_check(sol: Solution, tolerance: float) -> Check:
-    """Drift of T + V over a passive (u = 0) stance from the gait's initial state, for any k."""
+def passive_energy_check(sol: Solution, tolerance: float, ode=None) -> Check:
+    """Drift of T + V over a passive (u = 0) stance from the gait's initial state, for any k.
+
+    ``ode``: the stance ODE Function to integrate (default the model's; e.g. its compiled copy),
+    evaluated through a buffer (:class:`~spacegaits_ocp.simulate.fast_function.FastFunction`).
+    """
     stance, p = sol.model.stance, sol.p
-    _, xs = integrate_passive(stance.ode, sol.X[:, 0], sol.step_time, stance.nu, p)
-    E = np.array([sum(float(e) for e in stance.energy(xs[:, i], p)) for i in range(xs.shape[1])])
+    fast = FastFunction(ode if ode is not None else stance.ode)
+    _, xs = integrate_passive(lambda x, u, pp: fast.call_nocopy(x, u, pp)[0].copy(), sol.X[:, 0], sol.step_time,
+                              stance.nu, p)
+    n = xs.shape[1]
+    E = sum(np.array(e).ravel() for e in stance.energy.map(n)(xs, np.tile(p[:, None], n)))
     scale = max(abs(E[0]), float(np.max(np.abs(E))), 1e-12)
     return Check("passive_energy", float(np.max(np.abs(E - E[0]))) / scale, tolerance,
                  "max |E - E0| / |E0|, u = 0")

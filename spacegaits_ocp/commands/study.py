@@ -1,9 +1,11 @@
-"""``spacegaits study fig2|gamma|pose``: one part of the seed's biped study, regenerated.
+"""``spacegaits study fig2|fig2_hzd|gamma|pose``: one part of the seed's biped study, regenerated.
 
 ``fig2``: optimal cost at fixed k (0 to 7000 N/m) for J1, J2, J3, normalised by k = 0, with the
-jointly optimised k of comparison.csv; ``gamma``: J3 with k free over gamma 0.001 to 0.01;
-``pose``: k free with the fixed double-support pose.  Writes RESULTS/<part>.md, .csv and .png
-(RESULTS default results/biped/, which must hold comparison.csv from ``spacegaits compare``);
+jointly optimised k of comparison.csv (free collocation); ``fig2_hzd``: the same by hybrid zero
+dynamics (the seed's method; 0 to 25 kN/m, its own k = 0 and k-free optima, about a minute with
+``--workers 2``); ``gamma``: J3 with k free over gamma 0.001 to 0.01; ``pose``: k free with the
+fixed double-support pose.  Writes RESULTS/<part>.md, .csv and .png (RESULTS default
+results/biped/, which must hold comparison.csv from ``spacegaits compare`` except for fig2_hzd);
 finished cases are read back.  Exit code 0 when every case succeeded, 1 otherwise.
 """
 
@@ -17,13 +19,14 @@ from spacegaits_ocp.commands.arguments import int_at_least
 def register(subparsers) -> None:
     from spacegaits_ocp.study import PARTS
 
-    parser = subparsers.add_parser("study", help="the seed's biped study: fig2, gamma or pose",
+    parser = subparsers.add_parser("study", help="the seed's biped study: fig2, fig2_hzd, gamma or pose",
                                    description=__doc__.splitlines()[0])
     parser.add_argument("part", choices=PARTS)
     parser.add_argument("--results", metavar="DIR", default="results/biped",
                         help="results directory with comparison.csv (default results/biped)")
     parser.add_argument("--workers", type=int_at_least("--workers", 1), default=1,
-                        help="fig2: cases solved at once (processes; default 1)")
+                        help="fig2: cases solved at once, fig2_hzd: costs solved at once (processes; "
+                             "default 1)")
     parser.add_argument("--no-solve", action="store_true",
                         help="only rewrite the tables and plots from the cases on disk")
     parser.set_defaults(run=run)
@@ -35,7 +38,7 @@ def run(args) -> int:
 
     out = run_study(args.part, Path(args.results), workers=args.workers, solve=not args.no_solve,
                     progress=default_progress)
-    ok = [bool(c.success.all()) if args.part == "fig2" else bool(c.success) for c in out]
+    ok = [bool(c.success.all()) if args.part in ("fig2", "fig2_hzd") else bool(c.success) for c in out]
     print(f"study {args.part}: {len(out)} result(s), {ok.count(False)} with failed cases; "
           f"{args.results}/{args.part}.md")
     return 0 if all(ok) else 1

@@ -94,6 +94,10 @@ class BipedHZDModel:
     closed_loop : casadi.Function
         ``(x, a, theta_plus, theta_minus, gains, p) -> (xdot, u)``: the stance dynamics
         (the model's ``forward_dynamics``) under that feedback.
+    surface : casadi.Function
+        ``(a, theta_plus, theta_minus, theta, theta_dot, p) -> (x, xdot, u)``: the state (10,),
+        its derivative (10,) and the inputs (4,) on the zero dynamics (``manifold`` at the
+        ``zero_dynamics``' theta_ddot), for sampling a solved step.
     """
 
     degree: int
@@ -103,6 +107,7 @@ class BipedHZDModel:
     invariance: ca.Function
     controller: ca.Function
     closed_loop: ca.Function
+    surface: ca.Function = None
 
 
 def bezier_basis_matrix(degree: int, s: np.ndarray) -> np.ndarray:
@@ -111,6 +116,25 @@ def bezier_basis_matrix(degree: int, s: np.ndarray) -> np.ndarray:
     k = np.arange(degree + 1)
     binom = np.array([comb(degree, int(i)) for i in k], float)
     return binom * s[:, None] ** k * (1.0 - s[:, None]) ** (degree - k)
+
+
+def bezier_derivative_matrices(degree: int, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(len(s), M+1) matrices B, B', B'' of the Bernstein basis and its first and second
+    derivatives in s, so that h_d(s) = a B^T, d h_d / ds = a B'^T, d^2 h_d / ds^2 = a B''^T
+    (a (4, M+1)); d b_k^M / ds = M (b_{k-1}^{M-1} - b_k^{M-1}) (with b_{-1} = b_M^{M-1} = 0)."""
+
+    def lowered(B_low: np.ndarray, m: int) -> np.ndarray:
+        # the derivative of degree-m Bernstein polynomials from the degree m-1 basis B_low
+        D = np.zeros((B_low.shape[0], m + 1))
+        D[:, 1:] += m * B_low
+        D[:, :-1] -= m * B_low
+        return D
+
+    M = degree
+    B = bezier_basis_matrix(M, s)
+    dB = lowered(bezier_basis_matrix(M - 1, s), M)
+    ddB = lowered(lowered(bezier_basis_matrix(M - 2, s), M - 1), M)
+    return B, dB, ddB
 
 
 def bezier_values(a: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -203,6 +227,9 @@ def build_biped_hzd(model: BipedModel, degree: int = 4) -> BipedHZDModel:
     unact0 = ca.substitute(unact, thdd, 0)
     zero_dynamics = ca.Function("biped_hzd_zero_dynamics", vc_in + [thd, p], [-unact0 / alpha1],
                                 vc_names + ["theta_dot", "p"], ["theta_ddot"], {"cse": True})
+    x_zd, xdot_zd, u_zd, *_ = manifold(a, th_p, th_m, th, thd, zero_dynamics(a, th_p, th_m, th, thd, p), p)
+    surface = ca.Function("biped_hzd_surface", vc_in + [thd, p], [x_zd, xdot_zd, u_zd],
+                          vc_names + ["theta_dot", "p"], ["x", "xdot", "u"], {"cse": True})
 
     # Impact-invariant completion of a_2..a_M.
     a_free = ca.SX.sym("a_free", NB, M - 1)
@@ -249,7 +276,7 @@ def build_biped_hzd(model: BipedModel, degree: int = 4) -> BipedHZDModel:
                               {"cse": True})
     return BipedHZDModel(degree=M, virtual_constraint=virtual_constraint, manifold=manifold,
                          zero_dynamics=zero_dynamics, invariance=invariance, controller=controller,
-                         closed_loop=closed_loop)
+                         closed_loop=closed_loop, surface=surface)
 
 
 def build_affine_dynamics(model: BipedModel) -> ca.Function:

@@ -1,5 +1,6 @@
 """Plots of the seed's biped study (:mod:`spacegaits_ocp.study`): Fig. 2 (cost at fixed k,
-normalised by k = 0, joint optima as triangles), the J3 weight gamma, the fixed pose."""
+normalised by k = 0, joint optima as triangles; by free collocation or by HZD), the J3 weight
+gamma, the fixed pose."""
 
 from __future__ import annotations
 
@@ -12,9 +13,10 @@ from spacegaits_ocp.plots.style import new_figure, save_figure
 COLOURS = {"J1": "tab:blue", "J2": "tab:orange", "J3": "tab:green"}
 
 
-def plot_fig2(curves, path: Path) -> Path:
+def plot_fig2(curves, path: Path, title: str | None = None) -> Path:
     """J / J(k = 0) against the fixed k [N/m] for each cost (log y); failed cases hollow;
-    the jointly optimised k and its cost as a triangle (the seed's Fig. 2)."""
+    the jointly optimised k and its cost as a triangle (the seed's Fig. 2).  ``title``
+    replaces the default one (e.g. naming the transcription)."""
     fig, axes = new_figure(1, 1, width=6.5, height=4.0)
     ax = axes[0, 0]
     for c in curves:
@@ -30,7 +32,7 @@ def plot_fig2(curves, path: Path) -> Path:
     ax.set_yscale("log")
     ax.set_xlabel("fixed leg stiffness k [N/m]")
     ax.set_ylabel("J / J(k = 0)")
-    ax.set_title("Optimal cost at fixed stiffness (seed 000, Fig. 2); hollow: failed case", fontsize=9)
+    ax.set_title(title or "Optimal cost at fixed stiffness (seed 000, Fig. 2); hollow: failed case", fontsize=9)
     ax.grid(True, which="both", lw=0.3)
     ax.legend(fontsize=7)
     return save_figure(fig, path)

@@ -117,37 +117,46 @@ def hessian_jacobian_of_reverse(F: ca.Function) -> ca.Function:
                        names_in, names_out, {"cse": True})
 
 
-def _library_key(F: ca.Function) -> str:
+def _library_key(F: ca.Function, flags: tuple = FLAGS, derivatives: bool = True) -> str:
     h = hashlib.sha1()
     h.update(F.serialize().encode())
-    h.update(" ".join((COMPILER, *FLAGS, ca.__version__)).encode())
+    h.update(" ".join((COMPILER, *flags, ca.__version__)).encode())
+    if not derivatives:
+        h.update(b"no derivatives")
     return h.hexdigest()[:20]
 
 
-def build_library(F: ca.Function, path: Path) -> None:
-    """Generate and compile the kernel library of F at ``path``."""
+def build_library(F: ca.Function, path: Path, flags: tuple = FLAGS, derivatives: bool = True) -> None:
+    """Generate and compile the kernel library of F at ``path`` (compiler ``flags``; with
+    ``derivatives`` False, F alone)."""
     name = F.name()
     with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
         src = f"{name}_kernel.c"
         cg = ca.CodeGenerator(src, {"with_header": False})
         cg.add(F)
-        cg.add(F.jacobian())
-        cg.add(F.reverse(1))
-        cg.add(hessian_jacobian_of_reverse(F))
+        if derivatives:
+            cg.add(F.jacobian())
+            cg.add(F.reverse(1))
+            cg.add(hessian_jacobian_of_reverse(F))
         cg.generate(tmp + os.sep)
         out = Path(tmp) / "kernel.so"
-        subprocess.run([COMPILER, *FLAGS, str(Path(tmp) / src), "-o", str(out), "-lm"], check=True,
+        subprocess.run([COMPILER, *flags, str(Path(tmp) / src), "-o", str(out), "-lm"], check=True,
                        capture_output=True)
         os.replace(out, path)
 
 
-def compiled_kernel(F: ca.Function) -> tuple[ca.Function, KernelInfo]:
+def compiled_kernel(F: ca.Function, flags: tuple | None = None,
+                    derivatives: bool = True) -> tuple[ca.Function, KernelInfo]:
     """The compiled ``external`` version of F (building the library on first use), or F itself
-    when no C compiler is available."""
+    when no C compiler is available.  ``flags``: compiler flags (default :data:`FLAGS`; part
+    of the cache key), e.g. ``-O0`` for a Function evaluated rarely whose -O1 compile is long.
+    ``derivatives`` False compiles F alone (for numeric evaluation, e.g. a simulator's right-hand
+    side; derivatives of the external then fail)."""
+    flags = FLAGS if flags is None else tuple(flags)
     if not compiler_available():
         return F, KernelInfo(None, False, 0.0)
     directory = cache_dir()
-    path = directory / f"{F.name()}_{_library_key(F)}.so"
+    path = directory / f"{F.name()}_{_library_key(F, flags, derivatives)}.so"
     t0 = time.perf_counter()
     built = False
     try:
@@ -157,7 +166,7 @@ def compiled_kernel(F: ca.Function) -> tuple[ca.Function, KernelInfo]:
                 fcntl.flock(lock, fcntl.LOCK_EX)
                 try:
                     if not path.is_file():
-                        build_library(F, path)
+                        build_library(F, path, flags, derivatives)
                         built = True
                 finally:
                     fcntl.flock(lock, fcntl.LOCK_UN)
