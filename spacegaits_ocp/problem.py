@@ -497,6 +497,7 @@ def _quadruped_schema(model: str) -> dict[str, dict[str, Key]]:
             "tol": Key(float, 1e-8, doc="IPOPT tolerance", lo=0.0, lo_open=True),
             "starts": Key(int, 1, doc="multistart: number of initial guesses", lo=1, hi=1000),
             "seed": Key(int, 0, doc="seed of the multistart's random initial guesses", lo=0),
+            "compile": SCHEMA["solver"]["compile"],
         },
     }
 

@@ -341,6 +341,8 @@ def quadruped_setup(prob) -> QuadrupedSetup:
         clearance=gt["clearance"], symmetric=gt["symmetric"], intervals=intervals, scheme=tr["scheme"], degree=tr["degree"],
         duration_bounds=(gt["duration_min"], gt["duration_max"]),
         ipopt={"max_iter": sv["max_iter"], "tol": sv["tol"]},
+        # solver.compile ("auto" / "never") as for the biped, once the quadruped schema has the key
+        compile=sv["compile"],
     )
     from spacegaits_ocp.models.quadruped_coronal import coronal_model
     from spacegaits_ocp.models.quadruped_sagittal import sagittal_model

@@ -213,6 +213,26 @@ def test_bound_touchdown_and_liftoff_conditions():
                 assert mu * grf[1] - abs(grf[0]) > -1e-5
 
 
+def test_bound_ground_force_vanishes_at_liftoff():
+    """At the end of each stance phase the lifting foot's whole ground force is zero (the
+    axial force by the lift-off event, the perpendicular one by the friction cone), and the
+    foot force of the last interval falls to it."""
+    ocp, res = solved("bound_fixed")
+    weight = SagittalParameters().total_mass * 9.81
+    seen = 0
+    for j, tr in enumerate(ocp.transitions):
+        if tr.event != "liftoff":
+            continue
+        ph, v = ocp.phases[j], res.phases[j]
+        xe, u = v.X[:, -1], v.U[:, -1]
+        xdot = np.array(ph.ode(xe, u, v.p)).ravel()
+        for leg in tr.legs:
+            grf = call(ph.outputs, x=xe, xdot=xdot, u=u, p=v.p)[f"grf_{leg}"]
+            assert np.linalg.norm(grf) < 1e-6 * weight, (v.prefix, grf)
+            seen += 1
+    assert seen == 2
+
+
 def test_bound_apex_is_the_reintegrated_flight_maximum():
     """The constrained apex (closed-form ballistic CoM) is the maximum CoM height of the
     re-integrated apex flight, 0.32 m, and no collocated CoM height exceeds it."""

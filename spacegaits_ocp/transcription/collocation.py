@@ -24,7 +24,8 @@ Xc, U, A0, [A1].  The duration T and the parameters belong to the caller.
 
 Constraints contributed: for every collocation point the implicit dynamics
 ``residual(x, xdot, u, p) = 0`` with xdot from the derivative of the interval's
-state polynomial; continuity X[:, k+1] = x_k(1) (Legendre only); the residuals
+state polynomial (optionally time-scaled, ``h residual(x, xdot, u, p) = 0``, see
+:meth:`PhaseGrid.interval_function`); continuity X[:, k+1] = x_k(1) (Legendre only); the residuals
 that define A0 (and A1); and the caller's path constraints ``path(x, xdot, u, p)``
 at every collocation point and interval end (values returned for bounding).
 
@@ -199,7 +200,8 @@ class PhaseGrid:
     @staticmethod
     def interval_function(phase: Phase, scheme: CollocationScheme, path: ca.Function | None,
                           integrand: ca.Function | None,
-                          p_constant: np.ndarray | None = None) -> ca.Function:
+                          p_constant: np.ndarray | None = None,
+                          time_scaled: bool = False) -> ca.Function:
         """SX Function of one interval.
 
         Inputs: ``x0`` (nx,) start state, ``xc`` (nx d,) collocation states (column-major
@@ -214,6 +216,13 @@ class PhaseGrid:
         ``p_constant`` (np,) holds the values of constant parameters (NaN where the entry
         is free): they are folded into the expressions, which shrinks the derivatives
         (biped, Radau 5: Hessian of one interval 123k -> 74k SX instructions).
+
+        ``time_scaled``: the ``dynamics`` output is ``h residual(x_j, xdot_j, u, p)``, the
+        same equations multiplied by h > 0, written without dividing by h.  It needs a
+        residual affine in xdot, ``residual = A(x, u, p) xdot + b(x, u, p)``, so that
+        ``h residual(x, D / h) = residual(x, D) - residual(x, 0) + h residual(x, 0)`` with
+        D = h xdot = Xk C: the free interval length then enters bilinearly instead of as
+        1/h (whose second derivatives grow like 1/h^3 on short phases).
         """
         nx, nu, np_, d = phase.nx, phase.nu, phase.np, scheme.degree
         x0 = ca.SX.sym("x0", nx)
@@ -234,7 +243,16 @@ class PhaseGrid:
         Xk = ca.horzcat(x0, Xc)
         Xdot = Xk @ ca.DM(scheme.C[:, 1:]) / h
         res = phase.residual
-        dyn = ca.vertcat(*[res(Xc[:, j], Xdot[:, j], u, p) for j in range(d)])
+        if time_scaled:
+            xd_sym = ca.SX.sym("xd", nx)
+            r_sym = res(x0, xd_sym, u, p)
+            if ca.depends_on(ca.jacobian(r_sym, xd_sym), xd_sym):
+                raise ValueError(f"time_scaled needs a residual affine in xdot ({phase.name} is not)")
+            D = Xk @ ca.DM(scheme.C[:, 1:])  # h xdot at the collocation points
+            dyn = ca.vertcat(*[res(Xc[:, j], D[:, j], u, p) - res(Xc[:, j], ca.SX.zeros(nx), u, p)
+                               + h * res(Xc[:, j], ca.SX.zeros(nx), u, p) for j in range(d)])
+        else:
+            dyn = ca.vertcat(*[res(Xc[:, j], Xdot[:, j], u, p) for j in range(d)])
         start = res(x0, a0, u, p)
         radau = scheme.end_is_collocated
         end = ca.SX.zeros(nx) if radau else res(x1, a1, u, p)
@@ -271,6 +289,8 @@ class PhaseGrid:
         scales: "GridScales | None" = None,
         p_constant: np.ndarray | None = None,
         compile: bool = False,
+        time_scaled: bool = False,
+        duration_scale: float | None = None,
     ) -> "PhaseGrid":
         """Declare the phase's variables and its collocation constraints.
 
@@ -306,6 +326,13 @@ class PhaseGrid:
         compile : bool
             Use the interval Function compiled to C (:mod:`.kernels`, cached on disk; the
             SX Function when no compiler is found).
+        time_scaled : bool
+            Collocation rows ``h residual`` instead of ``residual`` (see
+            :meth:`interval_function`; needs a residual affine in xdot).
+        duration_scale : float, optional
+            With ``time_scaled``: a typical duration T [s]; the rows of interval k are then
+            scaled by ``scales.residual * duration_scale * fractions[k]`` (a typical h_k).
+            None: by ``scales.residual`` alone (h in seconds).
         """
         prefix = prefix or phase.name
         sc = scales or GridScales.unit(phase)
@@ -331,7 +358,7 @@ class PhaseGrid:
             X = Xm
         h = T * ca.DM(fractions).T  # (1, N)
 
-        F = cls.interval_function(phase, scheme, path, integrand, p_constant)
+        F = cls.interval_function(phase, scheme, path, integrand, p_constant, time_scaled=time_scaled)
         if compile:
             F, _ = compiled_kernel(F)
         Fmap = F.map(f"{phase.name}_intervals", "serial", N, [7], [])
@@ -339,7 +366,10 @@ class PhaseGrid:
         dyn, start, end, cont, pv, iv = Fmap(
             X[:, :N], ca.reshape(Xc, nx * d, N), U, A0, X[:, 1:], A1 if A1 is not None else ca.MX.zeros(nx, N),
             h, p_free)
-        nlp.constraint(f"{prefix}.dynamics", dyn, 0, 0, scale=np.tile(sc.residual, d))
+        dyn_scale = np.tile(sc.residual, d)
+        if time_scaled and duration_scale is not None:
+            dyn_scale = np.outer(dyn_scale, duration_scale * fractions).ravel(order="F")
+        nlp.constraint(f"{prefix}.dynamics", dyn, 0, 0, scale=dyn_scale)
         nlp.constraint(f"{prefix}.start_derivative", start, 0, 0, scale=sc.residual)
         if not radau:
             nlp.constraint(f"{prefix}.end_derivative", end, 0, 0, scale=sc.residual)

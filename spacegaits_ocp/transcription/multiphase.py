@@ -35,7 +35,10 @@ S_x, S_p       the shift: S_x (nx_0,) is 1 at the shift state and 0 elsewhere;
 
 Constraints
 -----------
-* collocation of every phase (see :mod:`~spacegaits_ocp.transcription.collocation`);
+* collocation of every phase (see :mod:`~spacegaits_ocp.transcription.collocation`;
+  with ``time_scaled`` its rows are h times the residual), its interval Functions
+  optionally with the constants ``p_constant`` folded in and compiled to C
+  (:mod:`~spacegaits_ocp.transcription.kernels`);
 * transitions ``x_{j+1}(0) = x_post_j`` for j = 0 .. n-2 (block ``transition.<j>``);
 * periodicity ``x_0(0) = x_post_{n-1} - L S_x`` (block ``periodicity``): every
   state repeats after one stride except the shift state, which advances by L;
@@ -133,6 +136,9 @@ class PhaseSetup:
         As for :meth:`PhaseGrid.build`.
     scales : GridScales, optional
         IPOPT scaling of the phase's states, derivatives, inputs and residual rows.
+    duration_scale : float, optional
+        Typical duration [s] that scales the time-scaled collocation rows
+        (:meth:`PhaseGrid.build`); None: h in seconds.
     """
 
     fractions: np.ndarray
@@ -143,6 +149,7 @@ class PhaseSetup:
     path: ca.Function | None = None
     integrand: ca.Function | None = None
     scales: GridScales | None = None
+    duration_scale: float | None = None
 
 
 @dataclass
@@ -268,6 +275,9 @@ class MultiphaseOCP:
         stride_length_init: float = 0.0,
         stride_length_scale: float = 1.0,
         cyclic_init: np.ndarray | None = None,
+        p_constant: np.ndarray | None = None,
+        compile: bool = False,
+        time_scaled: bool = False,
     ) -> "MultiphaseOCP":
         """Declare the stride's variables and constraints in ``nlp``.
 
@@ -295,6 +305,18 @@ class MultiphaseOCP:
             Bounds, guess and typical magnitude of L [m].
         cyclic_init : numpy.ndarray, optional
             Initial guess of the cyclic parameters.
+        p_constant : numpy.ndarray, optional
+            (np,) values of the entries of p that are the same constants in every phase
+            (NaN elsewhere); they are folded into the phases' interval Functions
+            (:meth:`PhaseGrid.build`).  An entry that a transition writes, or that is a
+            cyclic variable, must be NaN.
+        compile : bool
+            Use the interval Functions compiled to C (:mod:`.kernels`).  The interval
+            Function does not depend on the number of intervals, so one library serves
+            every mesh of a phase (and both flights of a bound).
+        time_scaled : bool
+            Collocation rows ``h residual`` (:meth:`PhaseGrid.interval_function`): the free
+            durations enter the collocation equations bilinearly, not as 1 / h.
         """
         n = len(phases)
         if not (len(maps) == len(setups) == n):
@@ -323,6 +345,15 @@ class MultiphaseOCP:
 
         readers = [[s.path, s.integrand] for s in setups]
         cyclic = cls.cyclic_entries(phases, maps, readers)
+        if p_constant is not None:
+            p_constant = np.asarray(p_constant, dtype=float)
+            written = np.any([np.array(m.which_depends("x", ["p_post"], 1, True), dtype=bool) for m in maps],
+                             axis=0)
+            bad = [param_names[i] for i in np.flatnonzero(~np.isnan(p_constant) & written)]
+            bad += [param_names[i] for i in cyclic if not np.isnan(p_constant[i])]
+            if bad:
+                raise ValueError("p_constant must be NaN at the parameters that transitions write: "
+                                 + ", ".join(sorted(set(bad))))
         p = ca.MX(p) if not isinstance(p, ca.MX) else p
         if cyclic:
             init = np.zeros(len(cyclic)) if cyclic_init is None else np.asarray(cyclic_init, float)
@@ -340,7 +371,8 @@ class MultiphaseOCP:
         for j, (ph, setup, mp) in enumerate(zip(phases, setups, maps)):
             grid = PhaseGrid.build(nlp, ph, scheme, setup.fractions, T[j], pj, setup.x_bounds, setup.u_bounds,
                                    path=setup.path, integrand=setup.integrand, prefix=phase_prefix(j, ph.name),
-                                   scales=setup.scales)
+                                   scales=setup.scales, p_constant=p_constant, compile=compile,
+                                   time_scaled=time_scaled, duration_scale=setup.duration_scale)
             out = mp(x=grid.X[:, -1], p=pj)
             grids.append(grid)
             params.append(pj)

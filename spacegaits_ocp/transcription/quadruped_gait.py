@@ -65,6 +65,27 @@ Constraints
 * take-off speed ``|v_c| <= v_escape`` at the start of every flight (``escape_limit``);
 * ``symmetric``: T_j = T_{j + n/2} (mirrored half strides).
 
+How the path constraints are written (the same feasible set, without degenerate
+rows; :meth:`QuadrupedGaitOCP._state_point_columns`):
+
+* rows of the state alone (axial force, clearance, CoM height) once per distinct
+  state: with Radau the start of interval k > 0 is the last collocation point of
+  interval k - 1 (the friction rows also read xdot and u, and stay at every point);
+* not at the points where such a row is an equality of the list above
+  (``F >= 0`` at a lift-off, clearance at a touchdown) or a tautology (the
+  lift-off floor at x_j(0), ``apex - y_c = vy_c^2 / (2 g_n)`` at x_a(0));
+* at a lift-off point F = 0, the ground force is F_perp n (n normal to the leg)
+  and the cone ``mu F_n >= |F_t|`` leaves F_perp = 0 for a leg within
+  atan(1 / mu) of the normal (51 deg for mu = 0.8): the pair of cone rows there
+  has no interior (unbounded multipliers, an indefinite Hessian) and is written
+  as the equality ``F_t = 0`` (group ``<j>_<name>.liftoff_tangential_<leg>``),
+  which also excludes a lift-off with a perpendicular foot force at a leg more
+  than atan(1 / mu) from the normal.
+
+Collocation rows are time-scaled (``h residual = 0``, see
+:meth:`~spacegaits_ocp.transcription.collocation.PhaseGrid.interval_function`), scaled
+by the default guess's stride time T_typ as ``T_typ fractions[k] residual_scale``.
+
 Costs
 -----
 ``seed``: (1/T int sum_i |tau_i| dt)^2 [N^2 m^2], the seed's (mean torque)^2,
@@ -117,6 +138,12 @@ MODELS = ("sagittal", "coronal")
 COSTS = ("seed", "J1", "J2", "J3")
 DESIGN_MODES = ("free", "fixed")
 DESIGN_NAMES = ("k", "l0", "d")
+COMPILE_MODES = ("auto", "never")
+#: Parameter roles folded into the compiled interval Functions as constants: the robot's
+#: mass properties and friction.  Design (stiffness, damping, rest lengths, half distance),
+#: environment (gravity, incline, terrain) and the feet stay inputs, so that one library
+#: per phase serves every design, body, slope and mesh of the same robot.
+FOLDED_ROLES = ("body_mass", "body_inertia", "leg_mass", "leg_inertia", "leg_com", "friction")
 #: Seed eq. (24): bounds of the design variables.
 STIFFNESS_BOUNDS = (100.0, 20000.0)  # [N/m]
 REST_LENGTH_BOUNDS = (0.20, 0.40)  # [m]
@@ -206,6 +233,10 @@ class QuadrupedGaitSettings:
     ipopt : dict
         Extra IPOPT options (override the defaults: ``max_iter`` 1000; for a
         passive problem ``bound_relax_factor`` 0).
+    compile : str
+        ``"auto"``: the phases' interval Functions compiled to C when gcc is found
+        (:mod:`~spacegaits_ocp.transcription.kernels`, cached on disk; the first use of a
+        phase's model structure compiles it once); ``"never"``: the SX Functions.
     """
 
     phases: str | tuple[str, ...] = "bound"
@@ -238,6 +269,7 @@ class QuadrupedGaitSettings:
     degree: int = 4
     duration_bounds: tuple[float, float] = (0.005, 2.0)
     ipopt: dict = field(default_factory=dict)
+    compile: str = "auto"
 
     def named_sequences(self) -> dict[str, tuple[str, ...]]:
         """The named sequences of this settings' model."""
@@ -270,6 +302,8 @@ class QuadrupedGaitSettings:
             raise InputError(source, "gravity", self.gravity, "> 0 m/s^2")
         if self.design not in DESIGN_MODES:
             raise InputError(source, "design", self.design, ", ".join(DESIGN_MODES))
+        if self.compile not in COMPILE_MODES:
+            raise InputError(source, "compile", self.compile, ", ".join(COMPILE_MODES))
         if self.speed is not None and not (np.isfinite(self.speed) and self.speed > 0):
             raise InputError(source, "speed", self.speed, "a speed > 0 m/s, or free")
         if self.apex_height is not None and not (np.isfinite(self.apex_height) and self.apex_height > 0):
@@ -506,6 +540,11 @@ class QuadrupedGaitOCP:
         v_typ = 0.2 if self.coronal else (s.speed if s.speed is not None else 1.0)
         setups = []
         self._path_rows = []
+        # one time scale for the stride: the time-scaled collocation rows h_k res of every
+        # phase are scaled by T_typ fractions[k] res_scale, T_typ the default guess's stride
+        # time (h in seconds left the long flights of the Itokawa hop badly scaled, one
+        # scale per phase took the Earth bound at N = 20 from 85 to 128 iterations)
+        typical = self.shape_durations(self.default_shape())
         for j, ph in enumerate(self.phases):
             if s.fractions is not None and j in s.fractions:
                 fr = np.asarray(s.fractions[j], float)
@@ -517,14 +556,21 @@ class QuadrupedGaitOCP:
             setups.append(PhaseSetup(
                 fractions=fr, duration_bounds=s.duration_bounds, duration_init=0.1,
                 x_bounds=self._state_bounds(ph), u_bounds=self._input_bounds(ph), path=path,
-                integrand=self._power_function(ph), scales=self._scales(ph, v_typ, tau_scale)))
+                integrand=self._power_function(ph), scales=self._scales(ph, v_typ, tau_scale),
+                duration_scale=float(np.sum(typical))))
         shift_params = (self.role("foot_a_h"), self.role("foot_b_h"))
         # coronal: laterally periodic (no net sideways travel), L = 0
         L_bounds = (0.0, 0.0) if self.coronal else (0.0, np.inf)
+        p_constant = np.full(len(self.names), np.nan)
+        for role in FOLDED_ROLES:
+            p_constant[self._pidx(self.role(role))] = self.value(role)
+        #: (np,) the constants folded into the interval Functions (NaN: an input)
+        self.p_constant = p_constant
         ocp = MultiphaseOCP.build(nlp, self.phases, [t.map for t in self.transitions], self.scheme, setups, p,
                                   shift_state=self.layout.horizontal, shift_params=shift_params,
                                   stride_length_bounds=L_bounds, stride_length_init=0.0 if self.coronal else 0.2,
-                                  stride_length_scale=0.2)
+                                  stride_length_scale=0.2, p_constant=p_constant,
+                                  compile=s.compile == "auto", time_scaled=True)
         self.ocp = ocp
         T, L = ocp.stride_time, ocp.stride_length
         self.T_sym, self.L_sym = T, L
@@ -553,9 +599,43 @@ class QuadrupedGaitOCP:
             pre = ocp.prefix(j)
             g = grid.path_values
             just_lifted = self._lifted_into(j)
+            tr = self.transitions[j]
+            cols = self._state_point_columns(grid)
+            path = ocp.setups[j].path
+            x_only = np.ones(path.size1_out(0), dtype=bool) if path is not None else np.zeros(0, dtype=bool)
+            for name in ("xdot", "u"):
+                if path is not None:
+                    x_only &= np.diff(path.jac_sparsity(0, path.index_in(name)).T.colind()) == 0
             for kind, leg, rows in groups:
-                gv = g[rows, :]
-                if kind in ("force", "friction"):
+                if kind == "friction" and tr.event == "liftoff" and leg in tr.legs:
+                    # At lift-off the axial force is 0 (liftoff_<leg> = 0): the ground force
+                    # is F_perp n, and mu F_n >= |F_t| becomes mu F_perp sin(gamma) >=
+                    # |F_perp| cos(gamma), i.e. F_perp = 0 for |gamma| < atan(1 / mu): a pair
+                    # of inequalities with no interior (IPOPT's multipliers of the pair grow
+                    # without bound).  That point's pair is written as the equality it
+                    # reduces to, F_t = (margin_2 - margin_1) / 2 = 0.
+                    others = [c for c in range(g.shape[1]) if c != cols["end"]]
+                    nlp.constraint(f"{pre}.{kind}_{leg}", g[rows, others], 0, np.inf, scale=W)
+                    ge = g[rows, cols["end"]]
+                    nlp.constraint(f"{pre}.liftoff_tangential_{leg}", 0.5 * (ge[1] - ge[0]), 0, 0, scale=W)
+                    continue
+                if kind == "friction" or not np.all(x_only[rows]):
+                    nlp.constraint(f"{pre}.{kind}_{leg}", g[rows, :], 0, np.inf, scale=W)
+                    continue
+                # rows of x alone: one column per distinct state (see _state_point_columns),
+                # minus the points where the row is implied by an equality or is a tautology
+                drop = set()
+                if kind == "force" and tr.event == "liftoff" and leg in tr.legs:
+                    drop.add(cols["end"])  # liftoff_<leg>(x_j(T_j)) = 0 is the same function
+                if kind == "clearance" and leg not in just_lifted and tr.event == "touchdown" and leg in tr.legs:
+                    drop.add(cols["end"])  # touchdown_<leg>(x_j(T_j)) = 0 is the same function
+                if kind == "clearance" and leg in just_lifted:
+                    drop.add(cols["start"])  # the floor is its own value at x_j(0): 0 >= 0
+                if kind == "com_height" and j == self.apex_index:
+                    drop.add(cols["start"])  # apex - y_c(x_a(0)) = vy_c(0)^2 / (2 g_n) >= 0
+                keep = [c for c in cols["columns"] if c not in drop]
+                gv = g[rows, keep]
+                if kind == "force":
                     nlp.constraint(f"{pre}.{kind}_{leg}", gv, 0, np.inf, scale=W)
                 elif kind == "com_height":
                     nlp.constraint(f"{pre}.com_below_apex", self.apex_sym - gv, 0, np.inf, scale=0.01)
@@ -675,6 +755,26 @@ class QuadrupedGaitOCP:
         out = ph.outputs(x=x, xdot=xdot, u=u, p=p)
         P = ca.vertcat(*[out[f"hip_power_{leg}"] for leg in self.layout.legs])
         return ca.Function(f"{ph.name}_hip_power", [x, xdot, u, p], [P], ["x", "xdot", "u", "p"], ["l"])
+
+    def _state_point_columns(self, grid) -> dict:
+        """Columns of ``grid.path_values`` at distinct states, for path rows that depend on
+        the state alone (leg force, clearance, CoM height).
+
+        The path Function is evaluated at every collocation point and interval start (and,
+        Legendre, interval end).  A row of x alone takes the same value at every point with
+        the same state: with Radau the start of interval k > 0 is the last collocation
+        point of interval k - 1, with Legendre the end of interval k is the start of
+        interval k + 1.  Returns ``columns`` (one per distinct state, in grid order),
+        ``start`` (the column at x_j(0)) and ``end`` (the column at x_j(T_j)).
+        """
+        N, d = grid.N, self.scheme.degree
+        if self.scheme.end_is_collocated:
+            npts = d + 1
+            columns = [d] + [k * npts + i for k in range(N) for i in range(d)]
+            return {"columns": sorted(columns), "start": d, "end": (N - 1) * npts + d - 1}
+        npts = d + 2
+        columns = [k * npts + i for k in range(N) for i in range(d + 1)] + [(N - 1) * npts + d + 1]
+        return {"columns": sorted(columns), "start": d, "end": (N - 1) * npts + d + 1}
 
     def _lifted_into(self, j: int) -> tuple[str, ...]:
         """Legs that lift off at the transition into phase j."""
@@ -818,6 +918,15 @@ class QuadrupedGaitOCP:
                 out.d = float(np.clip(base.d + rng.uniform(-0.02, 0.05), *s.half_distance_bounds))
         return out
 
+    def shape_durations(self, shape: GuessShape) -> np.ndarray:
+        """(n,) phase durations [s] of the guess :meth:`guess` makes of ``shape``."""
+        par = self.params
+        stance = [self.model.layout.stance_of(nm) for nm in self.sequence]
+        k_eq = float(self.equivalent(shape.k, par.c)[0])
+        Ts = shape.stance_factor * np.pi * np.sqrt(0.5 * par.total_mass / k_eq)
+        Ta = 2.0 * np.sqrt(2.0 * shape.apex_rise / max(self.g_n, 1e-9))
+        return self._guess_durations(stance, Ts, Ta, self.settings.duration_bounds)
+
     def guess(self, shape: GuessShape | None = None) -> np.ndarray:
         """Decision vector of a SLIP-like gait.
 
@@ -833,14 +942,10 @@ class QuadrupedGaitOCP:
         shape = shape or self.default_shape()
         s, par = self.settings, self.params
         g_n = self.g_n
-        m_t = par.total_mass
         seq = self.sequence
         n = len(seq)
         stance = [self.model.layout.stance_of(nm) for nm in seq]
-        k_eq = float(self.equivalent(shape.k, par.c)[0])
-        Ts = shape.stance_factor * np.pi * np.sqrt(0.5 * m_t / k_eq)
-        Ta = 2.0 * np.sqrt(2.0 * shape.apex_rise / max(g_n, 1e-9))
-        dur = self._guess_durations(stance, Ts, Ta, s.duration_bounds)
+        dur = self.shape_durations(shape)
         T = float(np.sum(dur))
         starts = np.r_[0.0, np.cumsum(dur)[:-1]]
         v, l0, d = shape.speed, shape.l0, shape.d
@@ -1083,16 +1188,31 @@ class QuadrupedGaitOCP:
         return np.clip(dur, bounds[0] * 1.01, bounds[1] * 0.99)
 
     # --------------------------------------------------------------- solve
-    def build_solver(self) -> float:
-        """Create the IPOPT solver (MX graph, ``expand=False``); returns its build time [s]."""
-        opts = {"max_iter": 1000}
+    def ipopt_options(self, warm: bool = False) -> dict:
+        """IPOPT options of :meth:`build_solver` (``warm``: of :meth:`build_warm_solver`).
+
+        ``max_iter`` 1000; ``mumps_scaling`` 0: the NLP is scaled by its blocks' typical
+        magnitudes already, and MUMPS' own scaling (default 77, recomputed at every
+        factorisation) about doubled the linear-algebra time per iteration of the Earth
+        bound (N = 20) and took it 152 iterations against 85; for a passive problem
+        ``bound_relax_factor`` 0; ``warm``: a small initial barrier (``mu_init`` 1e-4,
+        ``bound_push`` = ``bound_frac`` = 1e-6).  ``settings.ipopt`` overrides them.
+        """
+        opts = {"max_iter": 1000, "mumps_scaling": 0}
+        if warm:
+            opts.update(mu_init=1e-4, bound_push=1e-6, bound_frac=1e-6)
         if self.settings.passive:
             # A feasibility problem (constant cost): keep the bounds exact.  On the
             # massless passive pronk IPOPT's default relaxation (1e-8) left it at
             # Solved_To_Acceptable_Level after 12 iterations; exact bounds: Solve_Succeeded in 11.
             opts["bound_relax_factor"] = 0.0
         opts.update(self.settings.ipopt)
-        t = self.nlp.build_solver(opts, expand=False)
+        return opts
+
+    def build_solver(self) -> float:
+        """Create the IPOPT solver (MX graph, ``expand=False``; :meth:`ipopt_options`);
+        returns its build time [s]."""
+        t = self.nlp.build_solver(self.ipopt_options(), expand=False)
         self._solver_built = True
         self.build_time += t
         return t
@@ -1100,11 +1220,7 @@ class QuadrupedGaitOCP:
     def build_warm_solver(self) -> float:
         """A second IPOPT solver (``"warm"``) with a small initial barrier, for guesses taken
         from a solution (:meth:`guess_from_result`); returns its build time [s]."""
-        opts = {"max_iter": 1000, "mu_init": 1e-4, "bound_push": 1e-6, "bound_frac": 1e-6}
-        if self.settings.passive:
-            opts["bound_relax_factor"] = 0.0
-        opts.update(self.settings.ipopt)
-        t = self.nlp.build_solver(opts, expand=False, name="warm")
+        t = self.nlp.build_solver(self.ipopt_options(warm=True), expand=False, name="warm")
         self.build_time += t
         return t
 
