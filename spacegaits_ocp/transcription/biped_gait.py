@@ -56,6 +56,15 @@ def robot_parameters(problem: Problem) -> BipedParameters:
     return BipedParameters(**problem["robot"])
 
 
+def random_stiffness(rng: np.random.Generator, stiffness: dict) -> float:
+    """A multistart's stiffness guess [N/m]: log-uniform in [max(min, 100), max(max, 100)] when
+    ``stiffness["mode"]`` is free (one draw of ``rng``), else the fixed ``stiffness["value"]``."""
+    if stiffness["mode"] != "free":
+        return stiffness["value"]
+    lo, hi = max(stiffness["min"], 100.0), max(stiffness["max"], 100.0)
+    return float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if hi > lo else lo
+
+
 @dataclass
 class GuessShape:
     """Knobs of the analytic initial guess (varied by the multistart).
@@ -218,11 +227,7 @@ class BipedGaitOCP:
         g = self.problem["gait"]
         st = self.problem["stiffness"]
         T = float(np.clip(rng.uniform(0.4, 1.2), g["step_time_min"], g["step_time_max"]))
-        if self.k_free:
-            lo, hi = max(st["min"], 100.0), max(st["max"], 100.0)
-            k = float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if hi > lo else lo
-        else:
-            k = st["value"]
+        k = random_stiffness(rng, st)
         shape = GuessShape(
             step_time=T,
             speed=float(rng.uniform(g["speed_min"], g["speed_max"])),

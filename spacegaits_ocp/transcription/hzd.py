@@ -89,7 +89,7 @@ from spacegaits_ocp.models.biped_hzd import (
 )
 from spacegaits_ocp.models.phase import Phase
 from spacegaits_ocp.problem import Problem
-from spacegaits_ocp.transcription.biped_gait import GuessShape
+from spacegaits_ocp.transcription.biped_gait import GuessShape, random_stiffness
 from spacegaits_ocp.transcription.kernels import compiled_kernel
 from spacegaits_ocp.transcription.nlp import NLP, NLPResult
 
@@ -477,11 +477,7 @@ class BipedHZDOCP:
     def random_shape(self, rng: np.random.Generator) -> GuessShape:
         g, st = self.problem["gait"], self.problem["stiffness"]
         T = float(np.clip(rng.uniform(0.4, 1.0), g["step_time_min"], g["step_time_max"]))
-        if self.k_free:
-            lo, hi = max(st["min"], 100.0), max(st["max"], 100.0)
-            k = float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if hi > lo else lo
-        else:
-            k = st["value"]
+        k = random_stiffness(rng, st)
         return GuessShape(step_time=T, speed=float(rng.uniform(g["speed_min"], g["speed_max"])), stiffness=k,
                         swing_retraction=float(rng.uniform(0.01, 0.12)),
                         stance_compression=float(rng.uniform(0.0, 0.06)),
