@@ -340,6 +340,9 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int | No
     N0 = problem["transcription"]["intervals"]
     history: list[dict] = []
     tally = _Tally()
+    # The presolve ladder serves the cold multistart (J2's J3 warm start included), not a
+    # caller's warm start.
+    ladder = presolve_ladder(problem["transcription"]["presolve"], N0) if warm is None else []
 
     if warm is None and problem.cost == "J2" and s["warm_start"] in ("auto", "J3", "J1"):
         # J2 from cold starts takes hundreds of iterations and finds poor local optima:
@@ -352,7 +355,6 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int | No
                         "objective": res0.f, "role": "warm start"})
         warm = _solution(ocp0, res0)
         starts = 1
-    ladder = presolve_ladder(problem["transcription"]["presolve"], N0)
     _log(progress, f"{problem.name}: {problem.cost}, k {problem['stiffness']['mode']}, "
          f"{starts} start(s) on {ladder[0] if ladder and warm is None else N0} intervals")
     if warm is None:
