@@ -27,10 +27,7 @@ from spacegaits_ocp.problem import Problem
 from spacegaits_ocp.solution import SolverInfo, Solution
 from spacegaits_ocp.transcription.biped_gait import PHASE, BipedGaitOCP
 from spacegaits_ocp.transcription.mesh import refine
-from spacegaits_ocp.transcription.nlp import NLPResult
-
-#: IPOPT options for a solve warm-started from a solution on another mesh.
-WARM_OPTIONS = {"mu_init": 1e-4, "bound_push": 1e-6, "bound_frac": 1e-6}
+from spacegaits_ocp.transcription.nlp import WARM_OPTIONS, NLPResult
 
 
 @dataclass

@@ -448,8 +448,9 @@ def solve_hzd_problem(problem: Problem, starts: int | None = None, seed: int | N
         stiffness's optimum), mapped by :meth:`BipedHZDOCP.vector_from_blocks`.
     progress : callable or None
     warm : bool
-        Start the ``guesses`` with IPOPT's warm-start options (:data:`~spacegaits_ocp.solve.WARM_OPTIONS`:
-        for optima of neighbouring problems, e.g. a continuation in k).
+        Start the ``guesses`` with IPOPT's warm-start options
+        (:data:`~spacegaits_ocp.transcription.nlp.WARM_OPTIONS`: for optima of neighbouring
+        problems, e.g. a continuation in k).
     ocp : BipedHZDOCP, optional
         The NLP of an earlier solve, reused (with its IPOPT solvers) when ``problem`` differs from
         its problem only in a fixed stiffness (:meth:`BipedHZDOCP.retarget`); built anew otherwise.

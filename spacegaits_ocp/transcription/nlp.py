@@ -18,6 +18,11 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+#: IPOPT options for a solve warm-started from a nearby solution (another mesh, a neighbouring
+#: problem): a small initial barrier and bound push, so that IPOPT does not first pull the
+#: guess away from the bounds it sits on.
+WARM_OPTIONS = {"mu_init": 1e-4, "bound_push": 1e-6, "bound_frac": 1e-6}
+
 
 def _fit(value, shape: tuple[int, int]) -> np.ndarray:
     """A scalar broadcast to ``shape``, or an array of exactly ``shape[0] * shape[1]`` entries."""

@@ -120,7 +120,7 @@ from spacegaits_ocp.transcription.multiphase import (
     PhaseValues,
     validate_sequence,
 )
-from spacegaits_ocp.transcription.nlp import NLP, NLPResult
+from spacegaits_ocp.transcription.nlp import NLP, WARM_OPTIONS, NLPResult
 
 #: Named phase sequences of one stride (the last phase is followed by the first).
 SEQUENCES: dict[str, tuple[str, ...]] = {
@@ -1195,12 +1195,12 @@ class QuadrupedGaitOCP:
         magnitudes already, and MUMPS' own scaling (default 77, recomputed at every
         factorisation) about doubled the linear-algebra time per iteration of the Earth
         bound (N = 20) and took it 152 iterations against 85; for a passive problem
-        ``bound_relax_factor`` 0; ``warm``: a small initial barrier (``mu_init`` 1e-4,
-        ``bound_push`` = ``bound_frac`` = 1e-6).  ``settings.ipopt`` overrides them.
+        ``bound_relax_factor`` 0; ``warm``: a small initial barrier
+        (:data:`~spacegaits_ocp.transcription.nlp.WARM_OPTIONS`).  ``settings.ipopt`` overrides them.
         """
         opts = {"max_iter": 1000, "mumps_scaling": 0}
         if warm:
-            opts.update(mu_init=1e-4, bound_push=1e-6, bound_frac=1e-6)
+            opts.update(WARM_OPTIONS)
         if self.settings.passive:
             # A feasibility problem (constant cost): keep the bounds exact.  On the
             # massless passive pronk IPOPT's default relaxation (1e-8) left it at
