@@ -122,17 +122,25 @@ def _clean(obj):
     return obj
 
 
+def summary_head(problem, success: bool, reason: str) -> dict:
+    """The first keys of every summary.json (biped and quadruped): ``problem``, ``problem_file``,
+    ``model``, ``cost``, ``success``, ``reason``."""
+    return {
+        "problem": problem.name,
+        "problem_file": str(problem.path) if problem.path else None,
+        "model": problem.model,
+        "cost": problem.cost,
+        "success": success,
+        "reason": reason,
+    }
+
+
 def summary_dict(report: SolveReport) -> dict:
     sol = report.solution
     pr = report.problem
     metrics = biped_metrics(sol)
     return _clean({
-        "problem": pr.name,
-        "problem_file": str(pr.path) if pr.path else None,
-        "model": pr.model,
-        "cost": pr.cost,
-        "success": report.success,
-        "reason": report.reason,
+        **summary_head(pr, report.success, report.reason),
         "status": sol.solver.status,
         "costs": sol.costs,
         "design": {"k": sol.stiffness, "k_mode": pr["stiffness"]["mode"]},

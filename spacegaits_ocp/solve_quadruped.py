@@ -808,7 +808,7 @@ def _describe(ocp, res, report) -> str:
 
 def summary_dict(rep: QuadrupedReport, hildebrand: dict) -> dict:
     """The content of ``summary.json``."""
-    from spacegaits_ocp.outputs import _clean
+    from spacegaits_ocp.outputs import _clean, summary_head
 
     prob, ocp, res = rep.problem, rep.ocp, rep.result
     p0 = res.phases[0].p
@@ -819,12 +819,7 @@ def summary_dict(rep: QuadrupedReport, hildebrand: dict) -> dict:
               "k_effective": float(p0[names.index("k")]), "c_effective": float(p0[names.index("c")]),
               "relative_stiffness_r": res.k * res.l0 / (ocp.params.total_mass * ocp.value("gravity"))}
     return _clean({
-        "problem": prob.name,
-        "problem_file": str(prob.path) if prob.path else None,
-        "model": prob.model,
-        "cost": prob.cost,
-        "success": rep.success,
-        "reason": rep.reason,
+        **summary_head(prob, rep.success, rep.reason),
         "status": res.status,
         "costs": res.costs,
         "mean_abs_torque": res.mean_abs_torque,
