@@ -59,9 +59,11 @@ def energy_integrand(phase: Phase) -> ca.Function:
 
 
 def heat_integral(grid: PhaseGrid) -> ca.MX:
-    """int_0^T sum_i u_i^2 dt by the collocation quadrature [N^2 s] (exact: u is constant
-    on each interval and the weights of an interval sum to its length)."""
-    return ca.sum2(grid.weights * grid.integrand_values[0, :])
+    """int_0^T sum_i u_i^2 dt [N^2 s], exactly: u is constant on each interval, sum_k h_k |u_k|^2
+    (what the collocation quadrature gives, its weights on an interval summing to the
+    interval's length; written from U so that the constraints stay linear in the interval
+    kernel's outputs, see :mod:`.transcription.hessian`)."""
+    return ca.sum2(grid.h * ca.sum1(grid.U**2))
 
 
 def power_at_collocation(grid: PhaseGrid) -> ca.MX:

@@ -69,9 +69,16 @@ def default_progress(msg: str) -> None:
     sys.stderr.flush()
 
 
+#: IPOPT options of every biped NLP (free collocation and HZD) on top of the problem's: MUMPS
+#: with the AMD ordering.  Measured (benchmarks/biped.py, one start, whole pipeline): J3 k = 0
+#: 20.9 s / 397 iterations with the default ordering against 3.0 s / 100 with AMD, J1 k free
+#: 8.5 s against 3.5 s; on the HZD NLPs its linear solves are about 40 % faster.
+IPOPT_OPTIONS = {"mumps_pivot_order": 0}
+
+
 def ipopt_options(problem: Problem, warm: bool = False) -> dict:
     s = problem["solver"]
-    opts = {"max_iter": s["max_iter"], "tol": s["tol"]}
+    opts = {"max_iter": s["max_iter"], "tol": s["tol"], **IPOPT_OPTIONS}
     if warm:
         opts.update(WARM_OPTIONS)
     return opts

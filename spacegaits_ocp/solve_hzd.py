@@ -65,9 +65,6 @@ SAMPLE_INTERVALS = 60
 COST_TOLERANCE = 1e-3
 #: ... on this many points of the integrated step.
 DENSE_COST_POINTS = 4001
-#: IPOPT options of the HZD NLPs on top of the problem's: MUMPS with the AMD ordering (measured:
-#: its linear solves about 40 % faster than the default ordering's on the J2 / J3 NLPs).
-IPOPT_OPTIONS = {"mumps_pivot_order": 0}
 ZD_RTOL = 1e-12
 ZD_ATOL = 1e-12
 
@@ -466,7 +463,7 @@ def solve_hzd_problem(problem: Problem, starts: int | None = None, seed: int | N
     solver_of_guess = "warm" if warm else "default"
     for name in {"default", solver_of_guess} if guesses else {"default"}:
         if name not in ocp.solvers:
-            ocp.nlp.build_solver({**ipopt_options(problem, warm=name == "warm"), **IPOPT_OPTIONS},
+            ocp.nlp.build_solver(ipopt_options(problem, warm=name == "warm"),
                                  expand=ocp.expand, name=name)
             ocp.solvers.add(name)
     build = time.perf_counter() - t0

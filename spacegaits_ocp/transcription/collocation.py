@@ -359,13 +359,14 @@ class PhaseGrid:
         h = T * ca.DM(fractions).T  # (1, N)
 
         F = cls.interval_function(phase, scheme, path, integrand, p_constant, time_scaled=time_scaled)
+        library = None
         if compile:
-            F, _ = compiled_kernel(F)
-        Fmap = F.map(f"{phase.name}_intervals", "serial", N, [7], [])
+            F, info = compiled_kernel(F)
+            library = info.path
         p_free = p[free_parameters(phase.np, p_constant)] if phase.np else p
-        dyn, start, end, cont, pv, iv = Fmap(
-            X[:, :N], ca.reshape(Xc, nx * d, N), U, A0, X[:, 1:], A1 if A1 is not None else ca.MX.zeros(nx, N),
-            h, p_free)
+        dyn, start, end, cont, pv, iv = nlp.kernel_map(
+            F, N, [X[:, :N], ca.reshape(Xc, nx * d, N), U, A0, X[:, 1:],
+                   A1 if A1 is not None else ca.MX.zeros(nx, N), h, p_free], reduced=[7], library=library)
         dyn_scale = np.tile(sc.residual, d)
         if time_scaled and duration_scale is not None:
             dyn_scale = np.outer(dyn_scale, duration_scale * fractions).ravel(order="F")

@@ -117,6 +117,49 @@ def hessian_jacobian_of_reverse(F: ca.Function) -> ca.Function:
                        names_in, names_out, {"cse": True})
 
 
+def constraint_jacobian_kernel(F: ca.Function, library: Path | None = None) -> ca.Function:
+    """``jacobian_<F>(z_1..z_m) -> J`` (ny, nz): d [vec(y_1); ..; vec(y_n)] / d [vec(z_1); ..; vec(z_m)],
+    from the compiled ``jac_<F>`` of ``library`` or, without one, from F's SX."""
+    JF = ca.external(f"jac_{F.name()}", str(library)) if library is not None else F.jacobian()
+    names_in = [F.name_in(i) for i in range(F.n_in())]
+    names_out = [F.name_out(j) for j in range(F.n_out())]
+    z = [ca.MX.sym(name, F.sparsity_in(i)) for i, name in enumerate(names_in)]
+    res = JF.call(dict(zip(names_in, z)))
+    J = ca.blockcat([[res[f"jac_{o}_{a}"] for a in names_in] for o in names_out])
+    return ca.Function(f"jacobian_{F.name()}", z, [J], names_in, ["jac"])
+
+
+def lagrangian_hessian_kernel(F: ca.Function, library: Path | None = None,
+                              gradient: bool = False) -> ca.Function:
+    """``hess_<F>(z_1..z_m, ybar_1..ybar_n) -> H [, zbar]``: the upper triangle of
+    H = d^2 (sum_j ybar_j^T y_j) / dz^2 for the stacked inputs z = [vec(z_1); ..; vec(z_m)]
+    and, with ``gradient``, zbar = d (sum_j ybar_j^T y_j) / dz (nz,).
+
+    From the compiled ``jac_adj1_<F>`` of ``library`` (built by :func:`build_library`), or,
+    without a library, from the SX Function F (:func:`hessian_jacobian_of_reverse`).
+    """
+    JA = (ca.external(f"jac_adj1_{F.name()}", str(library)) if library is not None
+          else hessian_jacobian_of_reverse(F))
+    names_in = [F.name_in(i) for i in range(F.n_in())]
+    names_out = [F.name_out(j) for j in range(F.n_out())]
+    z = [ca.MX.sym(name, F.sparsity_in(i)) for i, name in enumerate(names_in)]
+    ybar = [ca.MX.sym("adj_" + name, F.sparsity_out(j)) for j, name in enumerate(names_out)]
+    args = {name: v for name, v in zip(names_in, z)}
+    args.update({"adj_" + name: v for name, v in zip(names_out, ybar)})
+    res = JA.call(args)
+    H = ca.blockcat([[res[f"jac_adj_{a}_{b}"] for b in names_in] for a in names_in])
+    outs, out_names = [ca.triu(H)], ["hess"]
+    if gradient:
+        # d zbar_i / d ybar_j = (d y_j / d z_i)^T
+        outs.append(ca.vertcat(*[sum((ca.mtimes(res[f"jac_adj_{a}_adj_{b}"], ca.vec(y))
+                                      for b, y in zip(names_out, ybar) if y.numel()),
+                                     ca.MX(F.sparsity_in(i).numel(), 1))
+                                 for i, a in enumerate(names_in)]))
+        out_names.append("grad")
+    return ca.Function(f"hess_{F.name()}" + ("_grad" if gradient else ""), z + ybar, outs,
+                       names_in + ["adj_" + name for name in names_out], out_names)
+
+
 def _library_key(F: ca.Function, flags: tuple = FLAGS, derivatives: bool = True) -> str:
     h = hashlib.sha1()
     h.update(F.serialize().encode())

@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from spacegaits_ocp.transcription.assembly import AssemblyDeclined, KernelAssembly, KernelCall
+
 #: IPOPT options for a solve warm-started from a nearby solution (another mesh, a neighbouring
 #: problem): a small initial barrier and bound push, so that IPOPT does not first pull the
 #: guess away from the bounds it sits on.
@@ -106,6 +108,14 @@ class NLP:
         self._g: list[tuple[str, ca.MX, np.ndarray, np.ndarray]] = []
         self._f = ca.MX(0)
         self._solvers: dict[str, ca.Function] = {}
+        self._kernel_calls: list[KernelCall] = []
+        self._assembled: dict[str, ca.Function] | None = None
+        #: How IPOPT's constraint Jacobian and Hessian of the Lagrangian are computed, per solver
+        #: name: ``"kernels"`` (assembled from the interval kernels' blocks, :mod:`.assembly`) or
+        #: ``"casadi"`` (CasADi's automatic differentiation of the whole graph).
+        self.derivatives_method: dict[str, str] = {}
+        #: Why the kernel assembly was declined (None when it was not).
+        self.assembly_declined: str | None = None
         #: IPOPT minimises objective_scale * f (a typical magnitude of f's inverse).
         self.objective_scale = 1.0
 
@@ -145,6 +155,17 @@ class NLP:
         self._g.append((name, expr, np.broadcast_to(np.asarray(lb, float), (n,)).copy(),
                         np.broadcast_to(np.asarray(ub, float), (n,)).copy(),
                         np.broadcast_to(sc, (n,)).copy()))
+
+    def kernel_map(self, F: ca.Function, n: int, args: list, reduced=(), library=None) -> list[ca.MX]:
+        """``F`` mapped over ``n`` intervals and called on ``args`` (inputs in ``reduced`` are
+        shared by all intervals); returns the outputs.  The NLP remembers the call, so that the
+        Hessian of the Lagrangian can be assembled from F's own Hessian blocks (``library``: the
+        compiled library holding them, see :func:`.kernels.compiled_kernel`; None: from F's SX)."""
+        Fmap = F.map(f"{F.name()}_map", "serial", n, list(reduced), [])
+        outs = Fmap(*args)
+        outs = [outs] if isinstance(outs, ca.MX) else list(outs)
+        self._kernel_calls.append(KernelCall(F, n, tuple(reduced), list(args), outs, library))
+        return outs
 
     def minimize(self, f) -> None:
         self._f = ca.MX(f)
@@ -194,13 +215,38 @@ class NLP:
         return ca.Function(name, [self.w_sym()], [expr])
 
     # ----- solving -----
-    def build_solver(self, ipopt_options: dict | None = None, expand: bool = True,
-                     name: str = "default") -> float:
-        """Create an IPOPT solver of this NLP under ``name`` (several may coexist, e.g. cold-
-        and warm-start options); returns the build time [s]."""
-        t0 = time.perf_counter()
+    def assembled_derivatives(self) -> dict[str, ca.Function] | None:
+        """IPOPT's ``jac_g`` and ``hess_lag`` Functions assembled from the kernel calls (in the
+        scaled variables of :meth:`build_solver`), or None when there are no kernel calls or the
+        NLP's structure does not allow it (:attr:`assembly_declined` says why).  Built once."""
+        if self._assembled is None and self._kernel_calls and self.assembly_declined is None:
+            self._scales()
+            try:
+                asm = KernelAssembly(self.w_sym(), self._wscale, self._f, self.g_sym(), self.objective_scale,
+                                     self._gscale, self._kernel_calls)
+                self._assembled = {"jac_g": asm.jacobian(), "hess_lag": asm.hessian()}
+            except AssemblyDeclined as why:
+                self.assembly_declined = str(why)
+        return self._assembled
+
+    def _scales(self) -> None:
         self._wscale = np.concatenate([b.scale.ravel(order="F") for b in self._blocks.values()])
         self._gscale = np.concatenate([sc for _, _, _, _, sc in self._g]) if self._g else np.zeros(0)
+
+    def build_solver(self, ipopt_options: dict | None = None, expand: bool = True,
+                     name: str = "default", derivatives: str = "kernels") -> float:
+        """Create an IPOPT solver of this NLP under ``name`` (several may coexist, e.g. cold-
+        and warm-start options); returns the build time [s].
+
+        ``derivatives``: ``"kernels"`` assembles the constraint Jacobian and the Hessian of the
+        Lagrangian from the interval kernels' blocks (:meth:`assembled_derivatives`; not with
+        ``expand``; CasADi's when the assembly declines), ``"casadi"`` leaves both to CasADi's
+        automatic differentiation.  Both give the same matrices to rounding (tests/test_assembly.py).
+        """
+        if derivatives not in ("kernels", "casadi"):
+            raise ValueError(f"derivatives must be 'kernels' or 'casadi', got {derivatives!r}")
+        t0 = time.perf_counter()
+        self._scales()
         z = ca.MX.sym("z", self._size)
         fg = ca.Function("fg", [self.w_sym()], [self._f, self.g_sym()])
         f, g = fg(ca.DM(self._wscale) * z)
@@ -216,10 +262,18 @@ class NLP:
                 "tol": 1e-8,
                 "hessian_approximation": "exact",
                 "linear_solver": "mumps",
+                # MUMPS's workspace: 100 % above its estimate (IPOPT's default 1000 % allocated
+                # and zeroed a tenth of the factorisation time on the biped; IPOPT enlarges it
+                # when MUMPS asks for more)
+                "mumps_mem_percent": 100,
             },
         }
         if ipopt_options:
             opts["ipopt"].update(ipopt_options)
+        assembled = self.assembled_derivatives() if derivatives == "kernels" and not expand else None
+        if assembled is not None:
+            opts.update(assembled)
+        self.derivatives_method[name] = "kernels" if assembled is not None else "casadi"
         self._solvers[name] = ca.nlpsol(f"gait_nlp_{name}", "ipopt", nlp, opts)
         self._lbg = np.concatenate([lb for _, _, lb, _, _ in self._g])
         self._ubg = np.concatenate([ub for _, _, _, ub, _ in self._g])
