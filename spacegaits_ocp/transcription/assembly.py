@@ -39,7 +39,10 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sps
 
-from spacegaits_ocp.transcription.kernels import constraint_jacobian_kernel, lagrangian_hessian_kernel
+from spacegaits_ocp.transcription.kernels import (
+    constraint_jacobian_kernel,
+    lagrangian_hessian_kernel,
+)
 
 
 @dataclass
@@ -71,11 +74,16 @@ class KernelCall:
 
     @property
     def map_name(self) -> str:
-        return f"{self.F.name()}_map"
+        """Name of F's map (:meth:`mapped`)."""
+        return _map_name(self.F)
 
     def mapped(self, fn: ca.Function) -> ca.Function:
         """``fn`` (with F's inputs first) mapped like F."""
-        return fn.map(f"{fn.name()}_map", "serial", self.n, list(self.reduced), [])
+        return fn.map(_map_name(fn), "serial", self.n, list(self.reduced), [])
+
+
+def _map_name(fn: ca.Function) -> str:
+    return f"{fn.name()}_map"
 
 
 class AssemblyDeclined(Exception):
@@ -174,12 +182,13 @@ class KernelAssembly:
                 inputs_v.append(ca.reshape(a_v, a.shape))
                 v_col.append(col)
                 v_val.append(val)
-            vi, va = _per_interval([c.F.sparsity_in(i).numel() for i in range(c.F.n_in())], c,
-                                   lambda i, e: (v_col[i][e], v_val[i][e]))
+            vi, va = _per_interval([c.F.sparsity_in(i).numel() for i in range(c.F.n_in())], c.n,
+                                   c.reduced, v_col, v_val)
             sizes_out = [c.F.sparsity_out(j).numel() for j in range(c.F.n_out())]
             y_start = y_off + np.r_[0, np.cumsum([c.n * s for s in sizes_out])]
-            yi, _ = _per_interval(sizes_out, KernelCall(c.F, c.n, (), [], []),
-                                  lambda j, e: (y_start[j] + e, 1.0))
+            yi, _ = _per_interval(sizes_out, c.n, (), [y_start[j] + np.arange(c.n * s) for j, s in
+                                                       enumerate(sizes_out)],
+                                  [np.ones(c.n * s) for s in sizes_out])
             y_off = y_start[-1]
             self.layouts.append(_CallLayout(c, inputs_v, vi.astype(np.int64), va, yi.astype(np.int64),
                                             bool(np.any(vi >= n))))
@@ -303,19 +312,22 @@ class KernelAssembly:
         return out
 
 
-def _per_interval(sizes: list[int], c: KernelCall, lookup) -> tuple[np.ndarray, np.ndarray]:
-    """(N, sum sizes) arrays of ``lookup(i, e)`` for each interval and stacked entry, e the entry's
-    index in the vec of the mapped argument i (shared arguments: the same for every interval)."""
+def _per_interval(sizes: list[int], n: int, reduced, col: list, val: list) -> tuple[np.ndarray, np.ndarray]:
+    """(n, sum sizes) arrays of ``col[i][e]`` and ``val[i][e]`` for each interval and stacked
+    entry, e the entry's index in the vec of mapped argument i (an argument in ``reduced`` is
+    shared: the same entries for every interval)."""
     sizes = np.asarray(sizes, dtype=np.int64)
     inp = np.repeat(np.arange(sizes.size), sizes)
     pos = np.arange(sizes.sum()) - np.r_[0, np.cumsum(sizes)][inp]
-    shared = np.isin(inp, list(c.reduced))
-    a = np.empty((c.n, sizes.sum()))
-    b = np.empty((c.n, sizes.sum()))
-    for k in range(c.n):
-        entry = pos + np.where(shared, 0, k * sizes[inp])
-        for t, (i, e) in enumerate(zip(inp, entry)):
-            a[k, t], b[k, t] = lookup(i, e)
+    shared = np.isin(inp, list(reduced))
+    a = np.empty((n, sizes.sum()))
+    b = np.empty((n, sizes.sum()))
+    for i in range(sizes.size):
+        cols = np.flatnonzero(inp == i)
+        for k in range(n):
+            entry = pos[cols] + (0 if shared[cols[0]] else k * sizes[i])
+            a[k, cols] = np.asarray(col[i])[entry]
+            b[k, cols] = np.asarray(val[i])[entry]
     return a, b
 
 
@@ -333,7 +345,8 @@ def _as_selection(a: ca.MX, z: ca.MX, q_offset: int, q_exprs: list, q_syms: list
     constant), or, where it is not, as a new entry of q (v index ``q_offset + len(q_exprs)``,
     appended to ``q_exprs`` / ``q_syms``).  Returns (col, value, a with q's entries as symbols)."""
     J = ca.jacobian(a, z)
-    nonlinear = {r for r in range(a.numel()) if ca.depends_on(J[r, :], z)}
+    nonlinear = ({r for r in range(a.numel()) if ca.depends_on(J[r, :], z)} if ca.depends_on(J, z)
+                 else set())
     Jn = sps.csr_matrix(ca.Function("selection", [z], [J])(np.zeros(z.numel())).sparse())
     counts = np.diff(Jn.indptr)
     col = np.full(a.numel(), -1, dtype=np.int64)
@@ -356,4 +369,5 @@ def _dm(A) -> ca.DM:
     A = sps.csc_matrix(A)
     A.sum_duplicates()
     A.sort_indices()
-    return ca.DM(A)
+    sp = ca.Sparsity(A.shape[0], A.shape[1], A.indptr.tolist(), A.indices.tolist())
+    return ca.DM(sp, A.data)

@@ -18,7 +18,11 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from spacegaits_ocp.transcription.assembly import AssemblyDeclined, KernelAssembly, KernelCall
+from spacegaits_ocp.transcription.assembly import (
+    AssemblyDeclined,
+    KernelAssembly,
+    KernelCall,
+)
 
 #: IPOPT options for a solve warm-started from a nearby solution (another mesh, a neighbouring
 #: problem): a small initial barrier and bound push, so that IPOPT does not first pull the
@@ -161,11 +165,11 @@ class NLP:
         shared by all intervals); returns the outputs.  The NLP remembers the call, so that the
         Hessian of the Lagrangian can be assembled from F's own Hessian blocks (``library``: the
         compiled library holding them, see :func:`.kernels.compiled_kernel`; None: from F's SX)."""
-        Fmap = F.map(f"{F.name()}_map", "serial", n, list(reduced), [])
-        outs = Fmap(*args)
-        outs = [outs] if isinstance(outs, ca.MX) else list(outs)
-        self._kernel_calls.append(KernelCall(F, n, tuple(reduced), list(args), outs, library))
-        return outs
+        call = KernelCall(F, n, tuple(reduced), list(args), [], library)
+        outs = call.mapped(F)(*args)
+        call.outputs = [outs] if isinstance(outs, ca.MX) else list(outs)
+        self._kernel_calls.append(call)
+        return call.outputs
 
     def minimize(self, f) -> None:
         self._f = ca.MX(f)
