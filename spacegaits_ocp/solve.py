@@ -70,9 +70,10 @@ def default_progress(msg: str) -> None:
 
 
 #: IPOPT options of every biped NLP (free collocation and HZD) on top of the problem's: MUMPS
-#: with the AMD ordering.  Measured (benchmarks/biped.py, one start, whole pipeline): J3 k = 0
-#: 20.9 s / 397 iterations with the default ordering against 3.0 s / 100 with AMD, J1 k free
-#: 8.5 s against 3.5 s; on the HZD NLPs its linear solves are about 40 % faster.
+#: with the AMD ordering.  Measured (benchmarks/biped.py, one start, whole pipeline, assembled
+#: derivatives): J3 k = 0 20.2 s / 397 iterations with the default ordering against 2.7 s / 100
+#: with AMD, J1 k free 6.8 s / 156 against 3.0 s / 104; per iteration its linear solves take
+#: about half as long; on the HZD NLPs about 40 % less.
 IPOPT_OPTIONS = {"mumps_pivot_order": 0}
 
 
