@@ -123,8 +123,8 @@ class KernelAssembly:
     Raises
     ------
     AssemblyDeclined
-        When the objective or a constraint is nonlinear in a kernel output, an input is
-        sparse, or a kernel call survives the substitution of its outputs.
+        When the objective or a constraint is nonlinear in a kernel output, a kernel input or
+        output is sparse, or a kernel call survives the substitution of its outputs.
     """
 
     def __init__(self, w: ca.MX, scale_w: np.ndarray, f: ca.MX, g: ca.MX, objective_scale: float,
@@ -184,6 +184,9 @@ class KernelAssembly:
                 v_val.append(val)
             vi, va = _per_interval([c.F.sparsity_in(i).numel() for i in range(c.F.n_in())], c.n,
                                    c.reduced, v_col, v_val)
+            for j in range(c.F.n_out()):
+                if not c.F.sparsity_out(j).is_dense():
+                    raise AssemblyDeclined(f"output {c.F.name_out(j)} of {c.F.name()} is sparse")
             sizes_out = [c.F.sparsity_out(j).numel() for j in range(c.F.n_out())]
             y_start = y_off + np.r_[0, np.cumsum([c.n * s for s in sizes_out])]
             yi, _ = _per_interval(sizes_out, c.n, (), [y_start[j] + np.arange(c.n * s) for j, s in
