@@ -62,7 +62,7 @@ def heat_integral(grid: PhaseGrid) -> ca.MX:
     """int_0^T sum_i u_i^2 dt [N^2 s], exactly: u is constant on each interval, sum_k h_k |u_k|^2
     (what the collocation quadrature gives, its weights on an interval summing to the
     interval's length; written from U so that the constraints stay linear in the interval
-    kernel's outputs, see :mod:`.transcription.hessian`)."""
+    kernel's outputs, see :mod:`.transcription.assembly`)."""
     return ca.sum2(grid.h * ca.sum1(grid.U**2))
 
 

@@ -163,8 +163,9 @@ class NLP:
     def kernel_map(self, F: ca.Function, n: int, args: list, reduced=(), library=None) -> list[ca.MX]:
         """``F`` mapped over ``n`` intervals and called on ``args`` (inputs in ``reduced`` are
         shared by all intervals); returns the outputs.  The NLP remembers the call, so that the
-        Hessian of the Lagrangian can be assembled from F's own Hessian blocks (``library``: the
-        compiled library holding them, see :func:`.kernels.compiled_kernel`; None: from F's SX)."""
+        constraint Jacobian and the Hessian of the Lagrangian can be assembled from F's own
+        derivative blocks (:meth:`assembled_derivatives`; ``library``: the compiled library holding
+        them, see :func:`.kernels.compiled_kernel`; None: from F's SX)."""
         call = KernelCall(F, n, tuple(reduced), list(args), [], library)
         outs = call.mapped(F)(*args)
         call.outputs = [outs] if isinstance(outs, ca.MX) else list(outs)
