@@ -130,7 +130,7 @@ class KernelAssembly:
     def __init__(self, w: ca.MX, scale_w: np.ndarray, f: ca.MX, g: ca.MX, objective_scale: float,
                  scale_g: np.ndarray, calls: list[KernelCall]):
         n, m = w.numel(), g.numel()
-        self.n, self.m, self.calls = n, m, calls
+        self.n, self.m = n, m
         self.z = z = ca.MX.sym("x", n)
         self.sigma = ca.MX.sym("lam_f")
         self.lam = ca.MX.sym("lam_g", m)
@@ -204,7 +204,7 @@ class KernelAssembly:
     def jacobian(self) -> ca.Function:
         """IPOPT's ``jac_g`` Function ``(x, p) -> (g, jac_g_x)`` in the scaled z."""
         n, n_v = self.n, self.n + self.n_q
-        G = self.G_Y.tocsc()
+        G = self.G_Y
         local_nz, rows, cols, vals, src = [], [], [], [], []
         src_off = 0
         for lay in self.layouts:
