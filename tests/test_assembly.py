@@ -24,12 +24,10 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def _casadi_derivatives(nlp: NLP):
     """(g, jac_g) and triu(hess L) of the scaled NLP of :meth:`NLP.build_solver`, by CasADi's AD."""
-    nlp._scales()
-    z = ca.MX.sym("z", nlp._size)
-    f, g = ca.Function("fg", [nlp.w_sym()], [nlp._f, nlp.g_sym()])(ca.DM(nlp._wscale) * z)
-    g = g / ca.DM(nlp._gscale)
+    scaled = nlp.scaled_problem()
+    z, f, g = scaled["x"], scaled["f"], scaled["g"]
     sigma, lam = ca.MX.sym("sigma"), ca.MX.sym("lam", g.numel())
-    lag = sigma * nlp.objective_scale * f + ca.dot(lam, g)
+    lag = sigma * f + ca.dot(lam, g)
     return (ca.Function("casadi_jac_g", [z], [g, ca.jacobian(g, z)]),
             ca.Function("casadi_hess_lag", [z, sigma, lam], [ca.triu(ca.hessian(lag, z)[0])]))
 

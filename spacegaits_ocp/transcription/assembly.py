@@ -208,14 +208,9 @@ class KernelAssembly:
         local_nz, rows, cols, vals, src = [], [], [], [], []
         src_off = 0
         for lay in self.layouts:
-            jac = constraint_jacobian_kernel(lay.call.F, lay.call.library)
-            Jc = lay.call.mapped(jac)(*lay.inputs_v)
-            sp_loc = jac.sparsity_out(0)
-            nnz = sp_loc.nnz()
-            if Jc.nnz() != lay.call.n * nnz:
-                raise AssemblyDeclined(f"unexpected sparsity of the mapped Jacobian of {lay.call.F.name()}")
-            local_nz.append(Jc.nz[:])
-            r_loc, c_loc = (np.asarray(v, dtype=np.int64) for v in sp_loc.get_triplet())
+            _, nz_c, r_loc, c_loc, nnz = _mapped_blocks(
+                lay, constraint_jacobian_kernel(lay.call.F, lay.call.library))
+            local_nz.append(nz_c)
             yk = lay.y_index[:, r_loc].ravel()        # Y entry of each (interval, local nonzero)
             vk = lay.v_index[:, c_loc].ravel()
             ak = lay.v_factor[:, c_loc].ravel()
@@ -252,17 +247,11 @@ class KernelAssembly:
         for lay in self.layouts:
             c = lay.call
             ybar = self._ybar_inputs(lay)
-            hess = lagrangian_hessian_kernel(c.F, c.library, gradient=lay.has_q)
-            out = c.mapped(hess)(*lay.inputs_v, *ybar)
-            Hc = out[0] if lay.has_q else out
+            out, nz_c, r_loc, c_loc, nnz = _mapped_blocks(
+                lay, lagrangian_hessian_kernel(c.F, c.library, gradient=lay.has_q), *ybar)
             if lay.has_q:
                 grads.append((out[1], lay.v_index))
-            sp_loc = hess.sparsity_out(0)
-            nnz = sp_loc.nnz()
-            if Hc.nnz() != c.n * nnz:
-                raise AssemblyDeclined(f"unexpected sparsity of the mapped Hessian of {c.F.name()}")
-            local_nz.append(Hc.nz[:])
-            r_loc, c_loc = (np.asarray(v, dtype=np.int64) for v in sp_loc.get_triplet())
+            local_nz.append(nz_c)
             vi, va = lay.v_index, lay.v_factor
             gr, gc = vi[:, r_loc], vi[:, c_loc]
             keep = (gr >= 0) & (gc >= 0)
@@ -313,6 +302,19 @@ class KernelAssembly:
             start = int(idx[0, 0])
             out.append(ca.reshape(self.Ybar[start:start + c.n * size], rows, cols * c.n))
         return out
+
+
+def _mapped_blocks(lay: _CallLayout, fn: ca.Function, *extra: ca.MX):
+    """``fn`` (a derivative Function of F: F's inputs, then ``extra``) mapped over the call's
+    intervals.  Returns its outputs, the nonzeros of the first (a matrix per interval, interval
+    after interval), that matrix's pattern (rows, cols) and its number of nonzeros."""
+    out = lay.call.mapped(fn)(*lay.inputs_v, *extra)
+    first = out if isinstance(out, ca.MX) else out[0]
+    sp = fn.sparsity_out(0)
+    if first.nnz() != lay.call.n * sp.nnz():
+        raise AssemblyDeclined(f"unexpected sparsity of {fn.name()} mapped over {lay.call.n} intervals")
+    rows, cols = (np.asarray(v, dtype=np.int64) for v in sp.get_triplet())
+    return out, first.nz[:], rows, cols, sp.nnz()
 
 
 def _per_interval(sizes: list[int], n: int, reduced, col: list, val: list) -> tuple[np.ndarray, np.ndarray]:

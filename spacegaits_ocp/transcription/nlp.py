@@ -234,6 +234,16 @@ class NLP:
                 self.assembly_declined = str(why)
         return self._assembled
 
+    def scaled_problem(self) -> dict[str, ca.MX]:
+        """The NLP as IPOPT sees it: ``{"x": z, "f": c_f f(s z), "g": g(s z) / s_g}`` (z the
+        scaled decision vector, s the blocks' scales, c_f :attr:`objective_scale`, s_g the
+        constraint scales)."""
+        self._scales()
+        z = ca.MX.sym("z", self._size)
+        fg = ca.Function("fg", [self.w_sym()], [self._f, self.g_sym()])
+        f, g = fg(ca.DM(self._wscale) * z)
+        return {"x": z, "f": f * self.objective_scale, "g": g / ca.DM(self._gscale)}
+
     def _scales(self) -> None:
         self._wscale = np.concatenate([b.scale.ravel(order="F") for b in self._blocks.values()])
         self._gscale = np.concatenate([sc for _, _, _, _, sc in self._g]) if self._g else np.zeros(0)
@@ -251,11 +261,7 @@ class NLP:
         if derivatives not in ("kernels", "casadi"):
             raise ValueError(f"derivatives must be 'kernels' or 'casadi', got {derivatives!r}")
         t0 = time.perf_counter()
-        self._scales()
-        z = ca.MX.sym("z", self._size)
-        fg = ca.Function("fg", [self.w_sym()], [self._f, self.g_sym()])
-        f, g = fg(ca.DM(self._wscale) * z)
-        nlp = {"x": z, "f": f * self.objective_scale, "g": g / ca.DM(self._gscale)}
+        nlp = self.scaled_problem()
         opts = {
             "expand": expand,
             "record_time": True,

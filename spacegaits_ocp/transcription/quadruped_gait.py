@@ -108,6 +108,7 @@ import casadi as ca
 import numpy as np
 
 from spacegaits_ocp.bodies import get_body
+from spacegaits_ocp.costs import heat_integral
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.contact import series
 from spacegaits_ocp.models.quadruped_coronal import CoronalParameters, coronal_model
@@ -699,7 +700,7 @@ class QuadrupedGaitOCP:
         power_scale = W * 0.1
         for j, grid in enumerate(ocp.grids):
             U, h = grid.U, grid.h
-            heat = heat + ca.sum2(h * ca.sum1(U**2))
+            heat = heat + heat_integral(grid)
             abs_exact = abs_exact + ca.sum2(h * ca.sum1(ca.fabs(U)))
             P = grid.integrand_values  # (2, N d) hip powers [W]
             abs_power = abs_power + ca.sum2(grid.weights * ca.sum1(ca.fabs(P)))
