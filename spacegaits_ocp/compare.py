@@ -1,9 +1,10 @@
 """The seed's Table II for a problem: each cost at k = 0 and with k free.
 
 Every optimum is also evaluated on the other costs.  Cases are solved in an
-order that lets J2 start from the J3 optimum of the same stiffness, and each
-case's results are written as soon as it is solved (a long comparison never
-loses finished work).
+order that lets a case start from the optimum of the cost its ``solver.warm_start``
+names (:data:`spacegaits_ocp.solve.AUTO_WARM_START`: J2 from J3 at k = 0, J2 and J3
+from J1 with k free) at the same stiffness, and each case's results are written
+as soon as it is solved (a long comparison never loses finished work).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from pathlib import Path
 from spacegaits_ocp.analysis.sequential import SequentialStiffness, sequential_stiffness
 from spacegaits_ocp.models.biped import build_biped
 from spacegaits_ocp.problem import Problem
-from spacegaits_ocp.solve import SolveReport, solve_problem
+from spacegaits_ocp.solve import SolveReport, solve_problem, warm_start_cost
 
 #: Seed 000, Table II and its text (HZD, Bezier degree 4, fmincon): the anchors.
 SEED_TABLE_II = {
@@ -112,9 +113,9 @@ def run_comparison(base: Problem, out_dir: Path, costs=("J1", "J2", "J3"), stiff
         if cost not in costs or stiff not in stiffness:
             continue
         prob = case_problem(base, cost, stiff)
-        warm = None
-        if cost == "J2" and ("J3", stiff) in done:
-            warm = done[("J3", stiff)].report.solution
+        # The case that solve_problem would solve first (solver.warm_start) is already done.
+        pre = warm_start_cost(prob)
+        warm = done[(pre, stiff)].report.solution if (pre, stiff) in done else None
         # k = 0 is feasible for the k-free problem: start from its optimum too.
         also = [done[(cost, "zero")].report.solution] if stiff == "free" and (cost, "zero") in done else []
         report = solve_problem(prob, starts=starts or CASE_STARTS[stiff], workers=workers, seed=seed, model=model, warm=warm,

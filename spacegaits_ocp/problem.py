@@ -160,8 +160,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "tol": Key(float, 1e-8, doc="IPOPT tolerance", lo=0.0, lo_open=True),
         "starts": Key(int, 1, doc="multistart: number of initial guesses", lo=1, hi=1000),
         "seed": Key(int, 0, doc="seed of the multistart's random initial guesses", lo=0),
-        "warm_start": Key(str, "auto", doc="J2: first solve J3 and start J2 from its optimum "
-                          "('auto' does so for J2 only)", choices=("auto", "none", "J1", "J3")),
+        "warm_start": Key(str, "auto", doc="solve this cost first and start from its optimum; 'auto': "
+                          "J2 from J3 at fixed k, J2 and J3 from J1 with k free", choices=("auto", "none", "J1", "J3")),
         "expand": Key(bool, False, doc="expand the NLP to SX: faster IPOPT iterations, but a "
                       "build time that grows with the mesh (5 s at N = 30, Radau 3)"),
         "compile": Key(str, "auto", doc="compile the interval Functions to C, cached on disk "

@@ -5,8 +5,9 @@ then seeded random variations), in parallel over ``workers`` processes; the best
 IPOPT-feasible result is kept.  Its mesh is refined, warm-started from the
 previous solution, until the re-integration error and the dense-grid path
 violations are under the problem's tolerances (or the mesh budget is spent).
-For J2 (``solver.warm_start = "auto"``) the first mesh is started from the J3
-optimum of the same problem, which removes most of J2's iterations.  With
+With ``solver.warm_start`` the first mesh is started from the optimum of another
+cost of the same problem (:data:`AUTO_WARM_START`: J2 from J3 at fixed k, J2 and
+J3 from J1 with k free), found by the multistart instead.  With
 ``transcription.presolve = P`` the multistart runs on P uniform intervals and its
 best optimum is carried up a ladder of meshes about 2.5 times finer each
 (:func:`presolve_ladder`), each warm-started from the last, to the file's mesh.
@@ -75,6 +76,30 @@ def default_progress(msg: str) -> None:
 #: with AMD, J1 k free 6.8 s / 156 against 3.0 s / 104; per iteration its linear solves take
 #: about half as long; on the HZD NLPs about 40 % less.
 IPOPT_OPTIONS = {"mumps_pivot_order": 0}
+
+
+#: The cost whose optimum starts a problem of each cost under ``solver.warm_start = "auto"``,
+#: keyed by (cost, k free).  Measured with benchmarks/biped.py (one start):
+#:
+#: - J2 from cold starts takes hundreds of iterations and finds poor local optima.  At k = 0
+#:   it starts from J3 (J2 = 0.04100 in 167 iterations; from J1 0.04286 in 184); with k free
+#:   from J1 (0.00466 in 148; from J3 0.0247 in 225).
+#: - J3 with k free, from the analytic guess, lands in one of several basins (J3 = 1.13 at
+#:   k = 0, 0.17-0.21 or 0.019 at k = 2150-2330 N/m) as the mesh or the options change; from
+#:   the J1 optimum (the spring-driven gait, J1 = 0.43) in the 0.019 one, 112 iterations.  At
+#:   k = 0 the J1 optimum is the worse start (J3 = 1.141 in 216 iterations against 1.134 in 100).
+AUTO_WARM_START = {("J2", False): "J3", ("J2", True): "J1", ("J3", True): "J1"}
+
+
+def warm_start_cost(problem: Problem) -> str | None:
+    """The cost solved first to start the problem's (None: start from the guesses), by
+    ``solver.warm_start``: 'auto' (:data:`AUTO_WARM_START`), 'none', or a cost."""
+    setting = problem["solver"]["warm_start"]
+    if setting == "auto":
+        pre = AUTO_WARM_START.get((problem.cost, problem["stiffness"]["mode"] == "free"))
+    else:
+        pre = None if setting == "none" else setting
+    return None if pre == problem.cost else pre
 
 
 def ipopt_options(problem: Problem, warm: bool = False) -> dict:
@@ -349,10 +374,9 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int | No
     # caller's warm start.
     ladder = presolve_ladder(problem["transcription"]["presolve"], N0) if warm is None else []
 
-    if warm is None and problem.cost == "J2" and s["warm_start"] in ("auto", "J3", "J1"):
-        # J2 from cold starts takes hundreds of iterations and finds poor local optima:
-        # run the multistart on J3 (or J1) and start J2 from its best optimum.
-        pre = "J3" if s["warm_start"] in ("auto", "J3") else "J1"
+    pre = warm_start_cost(problem)
+    if warm is None and pre is not None:
+        # Run the multistart on the cheaper cost and start this one from its best optimum.
         _log(progress, f"{problem.name}: warm start, solving {pre} first ({starts} start(s))")
         _, ocp0, res0 = multistart_ladder(problem, model, starts, workers, seed, tally, history, cost=pre,
                                           progress=progress, also_from=also_from)

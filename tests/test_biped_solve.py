@@ -51,6 +51,56 @@ def test_presolve_ladder_carries_the_coarse_optimum_to_the_file_mesh(solved):
     assert len(rep.starts) == prob["solver"]["starts"]
 
 
+@pytest.mark.parametrize("cost, mode, setting, expected", [
+    ("J2", "fixed", "auto", "J3"), ("J2", "free", "auto", "J1"), ("J3", "free", "auto", "J1"),
+    ("J3", "fixed", "auto", None), ("J1", "free", "auto", None), ("J2", "free", "none", None),
+    ("J2", "free", "J3", "J3"), ("J3", "fixed", "J1", "J1"), ("J1", "fixed", "J1", None),
+])
+def test_warm_start_cost_follows_the_file(cost, mode, setting, expected):
+    from spacegaits_ocp.solve import warm_start_cost
+
+    prob = load(PROBLEM_DIR / "biped_J1_k0.toml").with_changes(
+        {"cost": cost, "stiffness.mode": mode, "solver.warm_start": setting})
+    assert warm_start_cost(prob) == expected
+
+
+@pytest.mark.parametrize("name", ["biped_J2_kfree", "biped_J3_kfree"])
+def test_k_free_J2_and_J3_start_from_the_J1_optimum(solved, name):
+    """``solver.warm_start = "auto"``: the multistart ran on J1 (on the file's presolve ladder),
+    its optimum on the file's mesh started the problem's own cost."""
+    rep = solved(name)
+    prob = load(PROBLEM_DIR / f"{name}.toml")
+    first = [h for h in rep.history if h["cost"] == "J1"]
+    assert first and first[-1]["role"] == "warm start" and first[-1]["mesh"] == prob["transcription"]["intervals"]
+    assert all(h["cost"] == prob.cost for h in rep.history[len(first):])
+    assert rep.solution.stiffness > 1000.0
+
+
+def test_inverse_dynamics_inputs_recover_the_inputs_that_made_the_accelerations():
+    """On states with accelerations from the stance dynamics under known piecewise-constant
+    inputs, the guess's least squares returns those inputs; outside the bounds it clips."""
+    from spacegaits_ocp.models.biped import build_biped
+    from spacegaits_ocp.solve import uniform
+    from spacegaits_ocp.transcription.biped_gait import BipedGaitOCP
+
+    prob = load(PROBLEM_DIR / "biped_J1_kfree.toml").with_changes({"transcription.intervals": 6})
+    model = build_biped()
+    ocp = BipedGaitOCP(prob, model, uniform(6))
+    N, d = 6, ocp.scheme.degree
+    rng = np.random.default_rng(3)
+    Xc = np.vstack([rng.uniform(-0.4, 0.4, (2, N * d)), rng.uniform(-0.05, 0.05, (2, N * d)),
+                    rng.uniform(-0.3, 0.3, (1, N * d)), rng.uniform(-1, 1, (5, N * d))])
+    U = np.vstack([rng.uniform(-50, 50, (2, N)), rng.uniform(100, 600, (2, N))])
+    p = ocp.params.vector(2500.0)
+    ddq = np.array(model.stance.ode.map(N * d)(Xc, np.repeat(U, d, axis=1), np.tile(p[:, None], N * d)))[5:]
+    np.testing.assert_allclose(ocp.inverse_dynamics_inputs(Xc, ddq, p), U, rtol=1e-8, atol=1e-8)
+    big = np.array(model.stance.ode.map(N * d)(Xc, np.repeat(100 * U, d, axis=1), np.tile(p[:, None], N * d)))[5:]
+    act = prob["actuators"]
+    clipped = ocp.inverse_dynamics_inputs(Xc, big, p)
+    assert np.all(np.abs(clipped[:2]) <= act["torque_max"]) and np.all(np.abs(clipped[2:]) <= act["force_max"])
+    assert np.any(np.abs(clipped[2:]) == act["force_max"])
+
+
 def test_freeing_k_lowers_J1_by_more_than_ten(solved):
     zero, free = solved("biped_J1_k0"), solved("biped_J1_kfree")
     assert free.solution.costs["J1"] < 0.1 * zero.solution.costs["J1"]

@@ -249,41 +249,70 @@ class BipedGaitOCP:
         return 2 * self.params.leg_length * np.sin(g["pose_angle"]) / speed
 
     def guess_from_shape(self, shape: GuessShape) -> np.ndarray:
-        """Decision vector of a symmetric analytic gait (legs swap angles over the step)."""
+        """Decision vector of a symmetric analytic gait (legs swap angles over the step), with
+        the inputs of :meth:`inverse_dynamics_inputs` (those that best produce its accelerations)."""
         par = self.params
-        l0 = par.leg_length
         T = shape.step_time
-        L = shape.speed * T
-        alpha = float(np.arcsin(min(0.95, L / (2 * l0))))
+        alpha = float(np.arcsin(min(0.95, shape.speed * T / (2 * par.leg_length))))
         times = self.grid.times(T)
 
-        def state(t):
+        def motion(t):
+            """(q, dq, ddq), each (5, len(t)), of the analytic step at times t [s]."""
             s = np.asarray(t) / T
+            w = np.pi / T
+            bump, dbump, ddbump = np.sin(np.pi * s), w * np.cos(np.pi * s), -w * w * np.sin(np.pi * s)
             theta = -alpha + 2 * alpha * s
-            theta_w = alpha - 2 * alpha * s
-            phi = shape.torso_lean + 0 * s
-            bump = np.sin(np.pi * s)
-            q3 = -shape.stance_compression * bump
-            q4 = -shape.swing_retraction * bump
-            q = np.vstack([theta - phi, theta_w - phi, q3, q4, theta])
-            dbump = np.pi / T * np.cos(np.pi * s)
-            dq = np.vstack([2 * alpha / T + 0 * s, -2 * alpha / T + 0 * s,
-                            -shape.stance_compression * dbump, -shape.swing_retraction * dbump,
-                            2 * alpha / T + 0 * s])
-            return np.vstack([q, dq])
+            ones, zeros = np.ones_like(s), np.zeros_like(s)
+            q = np.vstack([theta - shape.torso_lean, -theta - shape.torso_lean,
+                           -shape.stance_compression * bump, -shape.swing_retraction * bump, theta])
+            dq = np.vstack([2 * alpha / T * ones, -2 * alpha / T * ones, -shape.stance_compression * dbump,
+                            -shape.swing_retraction * dbump, 2 * alpha / T * ones])
+            ddq = np.vstack([zeros, zeros, -shape.stance_compression * ddbump,
+                             -shape.swing_retraction * ddbump, zeros])
+            return q, dq, ddq
 
-        N = self.grid.N
-        U = np.zeros((4, N))
-        # Stance-leg motor: the weight less what the compressed spring carries, -k q3 with
-        # q3 = -c sin(pi s) at each interval's midpoint.
-        s_mid = (times["mesh"][:-1] + times["mesh"][1:]) / (2 * T)
-        U[2, :] = par.total_mass * par.gravity - shape.stiffness * shape.stance_compression * np.sin(np.pi * s_mid)
-        U = np.clip(U, -self.problem["actuators"]["force_max"], self.problem["actuators"]["force_max"])
-        Xmesh = state(times["mesh"])
         p = par.vector(shape.stiffness)
+        Xmesh = np.vstack(motion(times["mesh"])[:2])
+        q, dq, ddq = motion(times["collocation"])
+        Xc = np.vstack([q, dq])
+        U = self.inverse_dynamics_inputs(Xc, ddq, p)
         x_plus, impulse, lifted = (np.array(v).ravel() for v in self.model.impact(Xmesh[:, -1], p))
         dqe_plus = np.r_[np.linalg.solve(RELABEL, x_plus[5:]), lifted]
-        return self._vector(T, shape.stiffness, Xmesh, state(times["collocation"]), U, impulse, dqe_plus)
+        return self._vector(T, shape.stiffness, Xmesh, Xc, U, impulse, dqe_plus)
+
+    def inverse_dynamics_inputs(self, Xc: np.ndarray, ddq: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """The input of each interval whose stance accelerations best match ``ddq`` at that
+        interval's collocation points, within the actuator bounds.
+
+        The stance dynamics are affine in u, ddq = a(x) + M(x) u, so this is one linear least
+        squares per interval (4 inputs against 5 d accelerations: the stance ankle is passive).
+
+        Parameters
+        ----------
+        Xc : (10, N d) array
+            States at the collocation points, interval by interval.
+        ddq : (5, N d) array
+            Wanted accelerations there [rad/s^2, m/s^2].
+        p : (8,) array
+            Model parameters (:meth:`BipedParameters.vector`).
+
+        Returns
+        -------
+        (4, N) array
+            u1, u2 [N m], u3, u4 [N].
+        """
+        N, d = self.grid.N, self.scheme.degree
+        ode = self.model.stance.ode.map(N * d)
+        P = np.tile(p[:, None], N * d)
+        drift = np.array(ode(Xc, np.zeros((4, N * d)), P))[5:]
+        gain = np.stack([np.array(ode(Xc, np.tile(e[:, None], N * d), P))[5:] - drift for e in np.eye(4)],
+                        axis=-1)  # (5, N d, 4): d ddq / d u
+        rows = gain.reshape(5, N, d, 4).transpose(1, 2, 0, 3).reshape(N, 5 * d, 4)
+        rhs = (ddq - drift).reshape(5, N, d).transpose(1, 2, 0).reshape(N, 5 * d)
+        U = np.stack([np.linalg.lstsq(rows[i], rhs[i], rcond=None)[0] for i in range(N)], axis=1)
+        act = self.problem["actuators"]
+        bound = np.array([act["torque_max"], act["torque_max"], act["force_max"], act["force_max"]])
+        return np.clip(U, -bound[:, None], bound[:, None])
 
     def _vector(self, T: float, k: float, Xmesh: np.ndarray, Xc: np.ndarray, U: np.ndarray,
                 impulse: np.ndarray, dqe_plus: np.ndarray) -> np.ndarray:
