@@ -3,8 +3,10 @@
 Every optimum is also evaluated on the other costs.  Cases are solved in an
 order that lets a case start from the optimum of the cost its ``solver.warm_start``
 names (:data:`spacegaits_ocp.solve.AUTO_WARM_START`: J2 from J3 at k = 0, J2 and J3
-from J1 with k free) at the same stiffness, and each case's results are written
-as soon as it is solved (a long comparison never loses finished work).
+from J1 with k free) at the same stiffness; the other finished optima of that
+stiffness (and for k free the same cost's k = 0 optimum) are further starts.  Each
+case's results are written as soon as it is solved (a long comparison never loses
+finished work).
 """
 
 from __future__ import annotations
@@ -100,6 +102,21 @@ def case_problem(base: Problem, cost: str, stiffness: str) -> Problem:
     return base.with_changes(changes, name=f"{base.name}__{cost}_{'k0' if stiffness == 'zero' else 'kfree'}")
 
 
+def case_starts(prob: Problem, cost: str, stiffness: str, done: dict) -> tuple:
+    """(warm, also_from) of :func:`~spacegaits_ocp.solve.solve_problem` for one case, from the
+    finished cases ``done`` ({(cost, stiffness): Case}): ``warm`` is the optimum of the cost
+    that ``solver.warm_start`` names, at this stiffness (None when not done: solve_problem then
+    solves it itself); ``also_from`` the other finished optima at this stiffness (the
+    constraints are the same) and, for k free, this cost's k = 0 optimum (k = 0 is feasible)."""
+    pre = warm_start_cost(prob)
+    warm = done[(pre, stiffness)].report.solution if (pre, stiffness) in done else None
+    also = [c.report.solution for (c_cost, c_stiff), c in done.items()
+            if c_stiff == stiffness and c_cost not in (cost, pre)]
+    if stiffness == "free" and (cost, "zero") in done:
+        also.append(done[(cost, "zero")].report.solution)
+    return warm, also
+
+
 def run_comparison(base: Problem, out_dir: Path, costs=("J1", "J2", "J3"), stiffness=("zero", "free"),
                    starts=None, workers=None, seed=None, plots=True, progress=None) -> list[Case]:
     """Solve every (cost, stiffness) case and write the comparison files."""
@@ -113,11 +130,7 @@ def run_comparison(base: Problem, out_dir: Path, costs=("J1", "J2", "J3"), stiff
         if cost not in costs or stiff not in stiffness:
             continue
         prob = case_problem(base, cost, stiff)
-        # The case that solve_problem would solve first (solver.warm_start) is already done.
-        pre = warm_start_cost(prob)
-        warm = done[(pre, stiff)].report.solution if (pre, stiff) in done else None
-        # k = 0 is feasible for the k-free problem: start from its optimum too.
-        also = [done[(cost, "zero")].report.solution] if stiff == "free" and (cost, "zero") in done else []
+        warm, also = case_starts(prob, cost, stiff, done)
         report = solve_problem(prob, starts=starts or CASE_STARTS[stiff], workers=workers, seed=seed, model=model, warm=warm,
                                also_from=also, progress=progress)
         case_dir = out_dir / f"{cost}_{'k0' if stiff == 'zero' else 'kfree'}"

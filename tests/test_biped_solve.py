@@ -76,6 +76,27 @@ def test_k_free_J2_and_J3_start_from_the_J1_optimum(solved, name):
     assert rep.solution.stiffness > 1000.0
 
 
+def test_compare_starts_each_case_from_the_finished_optima_of_its_stiffness():
+    """compare's cases in ORDER: J1 from guesses; J3 at k = 0 also from J1's optimum; J3 with
+    k free from J1 k free, also from J3 k = 0; J2 at k = 0 from J3, also from J1; J2 with k
+    free from J1 k free, also from J3 k free and J2 k = 0."""
+    from types import SimpleNamespace
+
+    from spacegaits_ocp.compare import ORDER, case_problem, case_starts
+
+    base = load(PROBLEM_DIR / "biped_J1_kfree.toml")
+    done, seen = {}, {}
+    for cost, stiff in ORDER:
+        warm, also = case_starts(case_problem(base, cost, stiff), cost, stiff, done)
+        seen[(cost, stiff)] = (warm, also)
+        done[(cost, stiff)] = SimpleNamespace(report=SimpleNamespace(solution=f"{cost}_{stiff}"))
+    assert seen[("J1", "zero")] == (None, []) and seen[("J1", "free")] == (None, ["J1_zero"])
+    assert seen[("J3", "zero")] == (None, ["J1_zero"])
+    assert seen[("J3", "free")] == ("J1_free", ["J3_zero"])
+    assert seen[("J2", "zero")] == ("J3_zero", ["J1_zero"])
+    assert seen[("J2", "free")] == ("J1_free", ["J3_free", "J2_zero"])
+
+
 def test_inverse_dynamics_inputs_recover_the_inputs_that_made_the_accelerations():
     """On states with accelerations from the stance dynamics under known piecewise-constant
     inputs, the guess's least squares returns those inputs; outside the bounds it clips."""
