@@ -96,26 +96,36 @@ def read_rows(path: Path) -> list[dict]:
 
 @dataclass(frozen=True)
 class Optimum:
-    """One optimum of ``comparison.csv``: cost, stiffness case, J1/J2/J3 [-], k [N/m]."""
+    """One optimum of ``comparison.csv``: cost, stiffness case, J1/J2/J3 [-], k [N/m], and the
+    intervals of its final mesh (None when not recorded)."""
 
     cost: str
     stiffness: str
     success: bool
     J: dict
     k: float
+    intervals: int | None = None
 
 
 def comparison_optima(rows: list[dict]) -> dict[tuple[str, str], Optimum]:
     """``{(cost, "zero" | "free"): Optimum}`` from the rows of ``comparison.csv``."""
     out = {}
     for r in rows:
+        n = r.get("intervals")
         out[(r["cost"], r["stiffness"])] = Optimum(r["cost"], r["stiffness"], bool(r["success"]),
-                                                   {c: r[c] for c in COSTS}, float(r["k"]))
+                                                   {c: r[c] for c in COSTS}, float(r["k"]),
+                                                   int(n) if isinstance(n, (int, float)) else None)
     return out
 
 
 #: comparison.csv's stiffness cases and the case directories ``spacegaits compare`` writes.
 CASE_DIRS = {"zero": "k0", "free": "kfree"}
+
+
+def _intervals(summary: dict) -> int | None:
+    """The final mesh's intervals of a solve's summary.json (None when not recorded)."""
+    n = summary.get("transcription", {}).get("intervals")
+    return int(n) if n is not None else None
 
 
 def known_optima(results: Path) -> dict[tuple[str, str], Optimum]:
@@ -130,8 +140,7 @@ def known_optima(results: Path) -> dict[tuple[str, str], Optimum]:
             path = results / f"{cost}_{suffix}" / "summary.json"
             if (cost, case) not in out and path.is_file():
                 s = json.loads(path.read_text())
-                out[(cost, case)] = Optimum(cost, case, bool(s["success"]), dict(s["costs"]),
-                                            float(s["design"]["k"]))
+                out[(cost, case)] = _summary_optimum(cost, case, s)
     return out
 
 
@@ -661,7 +670,8 @@ def fig2_hzd_chain(cost: str, results: str, grid=FIG2_HZD_STIFFNESS, changes: di
 
 
 def _summary_optimum(cost: str, case: str, s: dict) -> Optimum:
-    return Optimum(cost, case, bool(s["success"]), dict(s["costs"]), float(s["design"]["k"]))
+    """The :class:`Optimum` of a solve's summary.json ``s``."""
+    return Optimum(cost, case, bool(s["success"]), dict(s["costs"]), float(s["design"]["k"]), _intervals(s))
 
 
 def fig2_hzd_seed_comparison(curves: list[Fig2Curve]) -> list[str]:
@@ -1070,6 +1080,8 @@ class PoseRow:
     success: bool
     seed_free: float | None = None
     seed_pose: float | None = None
+    intervals_free: int | None = None
+    intervals_pose: int | None = None
 
     @property
     def increase(self) -> float:
@@ -1089,7 +1101,8 @@ def pose_rows(pose_summaries: dict[str, dict], optima: dict) -> list[PoseRow]:
         if free is None:
             continue
         rows.append(PoseRow(cost, free.J[cost], s["costs"][cost], free.k, float(s["design"]["k"]),
-                            bool(s["success"]) and free.success, SEED_KOPT.get(cost), SEED_POSE.get(cost)))
+                            bool(s["success"]) and free.success, SEED_KOPT.get(cost), SEED_POSE.get(cost),
+                            free.intervals, _intervals(s)))
     return rows
 
 
@@ -1124,9 +1137,15 @@ def pose_markdown(rows: list[PoseRow], summaries: dict[str, dict], angle: float,
               "J2 0.0578 -> 0.087).", ""]
     for r in rows:
         s = summaries[r.cost]
+        meshes_differ = None not in (r.intervals_free, r.intervals_pose) and r.intervals_free != r.intervals_pose
         verdict = ("holds" if 0.5 <= r.increase <= 0.8 else
                    "holds qualitatively (a rise), outside 50-80 %" if r.increase > 0 else
-                   "does NOT hold: no increase (the unconstrained solve missed a better local optimum)")
+                   f"does NOT hold: no increase, but the two optima are on different meshes ({r.intervals_pose} "
+                   f"intervals with the pose, after refinement, against {r.intervals_free}); with the inputs "
+                   "constant on each interval a finer mesh gives the motors more freedom, so this is not a "
+                   "like-for-like comparison" if meshes_differ else
+                   "does NOT hold: no increase (the pose gait is feasible for the unconstrained problem, whose "
+                   "solve missed this better local optimum)")
         g = s.get("gait", {})
         lines.append(f"**{r.cost}:** {_g(r.free)} -> {_g(r.pose)} ({100 * r.increase:+.0f} %): {verdict}. "
                      f"Pose gait: step {_g(g.get('step_length'))} m in {_g(g.get('step_time'))} s, k "

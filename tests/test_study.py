@@ -171,7 +171,15 @@ def test_pose_rows_give_the_increase_beside_the_seed():
     text = study.pose_markdown(list(rows.values()), summaries, np.pi / 8)
     assert "| J1 | 1.9 | 2.85 | +50 % |" in text and "+82 %" in text
     assert "**J1:** 1.9 -> 2.85 (+50 %): holds" in text
-    assert "does NOT hold" in text  # J2 fell
+    assert "does NOT hold: no increase (the pose gait is feasible" in text  # J2 fell, same (unknown) meshes
+    # A pose optimum on a refined mesh is not compared like for like with one on the file's mesh.
+    summaries["J2"]["transcription"] = {"intervals": 58}
+    optima = dict(_optima())
+    optima[("J2", "free")] = study.Optimum("J2", "free", True, {"J1": 1, "J2": 0.035, "J3": 1}, 500.0, 30)
+    rows = study.pose_rows(summaries, optima)
+    assert [(r.intervals_free, r.intervals_pose) for r in rows if r.cost == "J2"] == [(30, 58)]
+    text = study.pose_markdown(rows, summaries, np.pi / 8)
+    assert "different meshes (58 intervals with the pose, after refinement, against 30)" in text
 
 
 def test_missing_results_are_an_input_error(tmp_path):
