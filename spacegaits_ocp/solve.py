@@ -376,7 +376,7 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int | No
 
     pre = warm_start_cost(problem)
     if warm is None and pre is not None:
-        # Run the multistart on the cheaper cost and start this one from its best optimum.
+        # Run the multistart on that cost and start this one from its best optimum.
         _log(progress, f"{problem.name}: warm start, solving {pre} first ({starts} start(s))")
         _, ocp0, res0 = multistart_ladder(problem, model, starts, workers, seed, tally, history, cost=pre,
                                           progress=progress, also_from=also_from)

@@ -143,7 +143,8 @@ class BipedGaitOCP:
         if gait["theta_increasing"]:
             x_lb[9] = 0.0
         tau, force = act["torque_max"], act["force_max"]
-        u_b = np.array([tau, tau, force, force])
+        #: Bounds on |u1|, |u2| [N m] and |u3|, |u4| [N].
+        self.input_bound = u_b = np.array([tau, tau, force, force])
         grid = PhaseGrid.build(nlp, self.model.stance, self.scheme, self.fractions, T, p,
                                (x_lb, x_ub), (-u_b, u_b), path=self._path_function(),
                                integrand=energy_integrand(self.model.stance), prefix=PHASE,
@@ -310,9 +311,7 @@ class BipedGaitOCP:
         rows = gain.reshape(5, N, d, 4).transpose(1, 2, 0, 3).reshape(N, 5 * d, 4)
         rhs = (ddq - drift).reshape(5, N, d).transpose(1, 2, 0).reshape(N, 5 * d)
         U = np.stack([np.linalg.lstsq(rows[i], rhs[i], rcond=None)[0] for i in range(N)], axis=1)
-        act = self.problem["actuators"]
-        bound = np.array([act["torque_max"], act["torque_max"], act["force_max"], act["force_max"]])
-        return np.clip(U, -bound[:, None], bound[:, None])
+        return np.clip(U, -self.input_bound[:, None], self.input_bound[:, None])
 
     def _vector(self, T: float, k: float, Xmesh: np.ndarray, Xc: np.ndarray, U: np.ndarray,
                 impulse: np.ndarray, dqe_plus: np.ndarray) -> np.ndarray:
