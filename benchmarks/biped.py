@@ -18,9 +18,9 @@ from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from spacegaits_ocp.models.biped import build_biped  # noqa: E402
-from spacegaits_ocp.problem import load  # noqa: E402
-from spacegaits_ocp.solve import solve_problem  # noqa: E402
+from spacegaits_ocp.models.biped import build_biped
+from spacegaits_ocp.problem import load
+from spacegaits_ocp.solve import solve_problem
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -20,9 +20,12 @@ from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from spacegaits_ocp.models.quadruped_sagittal import sagittal_model  # noqa: E402
-from spacegaits_ocp.transcription.kernels import cache_dir  # noqa: E402
-from spacegaits_ocp.transcription.quadruped_gait import QuadrupedGaitOCP, QuadrupedGaitSettings  # noqa: E402
+from spacegaits_ocp.models.quadruped_sagittal import sagittal_model
+from spacegaits_ocp.transcription.kernels import cache_dir
+from spacegaits_ocp.transcription.quadruped_gait import (
+    QuadrupedGaitOCP,
+    QuadrupedGaitSettings,
+)
 
 
 def main(argv=None) -> int:

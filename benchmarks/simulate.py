@@ -17,12 +17,12 @@ import time
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from spacegaits_ocp.simulate.quadruped_hybrid import (  # noqa: E402
+from spacegaits_ocp.simulate.quadruped_hybrid import (
     QuadrupedHybridSimulator,
     SimulationSettings,
     design_stride_feedback,
 )
-from spacegaits_ocp.simulate.quadruped_reference import (  # noqa: E402
+from spacegaits_ocp.simulate.quadruped_reference import (
     reference_from_record,
     reference_from_solve,
 )

@@ -31,7 +31,7 @@ COMMAND_MODULES = [
 class _Parser(argparse.ArgumentParser):
     """argparse with exit code 2 and a one-line message on bad options."""
 
-    def error(self, message: str):  # noqa: D401 - argparse API
+    def error(self, message: str):
         self.print_usage(sys.stderr)
         sys.stderr.write(f"{self.prog}: command line: {message}\n")
         raise SystemExit(2)

@@ -195,9 +195,9 @@ def comparison_markdown(base: Problem, cases: list[Case]) -> str:
         "",
         "## Every optimum evaluated on every cost",
         "",
-        "| optimised | k | success | J1 | J2 | J3 | seed J1 | seed J2 | k [N/m] | step length [m] | step time [s] "
+        ("| optimised | k | success | J1 | J2 | J3 | seed J1 | seed J2 | k [N/m] | step length [m] | step time [s] "
         "| max spring energy [J] | CoM excursion [m] | CoM | intervals | re-integration error | impact momentum error "
-        "| IPOPT | iterations |",
+        "| IPOPT | iterations |"),
         "|" + "---|" * 19,
     ]
     for c in cases:
@@ -216,8 +216,8 @@ def comparison_markdown(base: Problem, cases: list[Case]) -> str:
         "",
         "## Sequential design: the gait at k = 0, then only k for that gait",
         "",
-        "With the k = 0 motion held fixed, springs k replace part of the leg motors' force "
-        "(u_i(k) = u_i(0) + k q_i); the best k for each cost, beside the joint optimum.",
+        ("With the k = 0 motion held fixed, springs k replace part of the leg motors' force "
+        "(u_i(k) = u_i(0) + k q_i); the best k for each cost, beside the joint optimum."),
         "",
         "| cost | J at k = 0 | sequential k [N/m] | J sequential | ratio | joint k_opt [N/m] | J joint | ratio |",
         "|---|---|---|---|---|---|---|---|",
@@ -242,29 +242,29 @@ def findings(by: dict) -> list[str]:
         ratio = f1["J1"] / z1["J1"]
         holds = ratio < 0.1 and z1["com_shape"] == "arc" and f1["com_shape"] == "dip"
         out += [
-            f"**(a) J1: freeing k lowers the cost by more than an order of magnitude and the CoM turns "
+            (f"**(a) J1: freeing k lowers the cost by more than an order of magnitude and the CoM turns "
             f"from an arc into a dip.** {'Holds' if holds else 'Does not hold fully'}: "
             f"J1 {z1['J1']:.4g} -> {f1['J1']:.4g} (ratio {ratio:.3g}; seed 7.587 / 209.27 = 0.036) with "
             f"k_opt = {f1['k']:.0f} N/m. CoM rise above / drop below its impact height: "
             f"{z1['com_rise'] * 100:.2f} / {z1['com_drop'] * 100:.2f} cm at k = 0 ({z1['com_shape']}), "
             f"{f1['com_rise'] * 100:.2f} / {f1['com_drop'] * 100:.2f} cm with k free ({f1['com_shape']}). Max stance-spring energy {f1['max_stance_spring_energy']:.1f} J (seed 60.7 J); "
             f"the spring carries {100 * f1['spring_share']:.0f} % of the stance-leg force; J1 of the total "
-            f"actuation u - K q on this gait is {f1['J1_total_actuation']:.4g} (seed 148.2).",
+            f"actuation u - K q on this gait is {f1['J1_total_actuation']:.4g} (seed 148.2)."),
             "",
         ]
     z2, f2 = by.get(("J2", "zero")), by.get(("J2", "free"))
     if z2 and f2:
         ratio = f2["J2"] / z2["J2"]
         out += [
-            f"**(b) J2: freeing k lowers the cost by only about 20 %, the gait barely changes, the optimal "
+            (f"**(b) J2: freeing k lowers the cost by only about 20 %, the gait barely changes, the optimal "
             f"spring is very stiff and stores only a few J.** Here J2 {z2['J2']:.4g} -> {f2['J2']:.4g} "
             f"(ratio {ratio:.3g}, seed 0.7965) with k_opt = {f2['k']:.0f} N/m, max stance-spring energy "
             f"{f2['max_stance_spring_energy']:.2f} J (seed 3.4 J); CoM {z2['com_shape']} at k = 0 and "
             f"{f2['com_shape']} with k free (rise / drop {z2['com_rise'] * 100:.2f} / {z2['com_drop'] * 100:.2f} cm "
             f"and {f2['com_rise'] * 100:.2f} / {f2['com_drop'] * 100:.2f} cm); step {z2['step_length']:.3f} / {f2['step_length']:.3f} m "
-            f"in {z2['step_time']:.3f} / {f2['step_time']:.3f} s.",
+            f"in {z2['step_time']:.3f} / {f2['step_time']:.3f} s."),
             "",
-            "Why the ratio can differ from the seed's 0.80: the seed optimises inside the HZD family "
+            ("Why the ratio can differ from the seed's 0.80: the seed optimises inside the HZD family "
             "(degree-4 Bezier virtual constraints in theta, fixed by impact invariance); this free "
             "collocation is a relaxation of that family (any piecewise-constant input history on the "
             "refined mesh), bounded only by the actuator limits of the problem file. J2 counts "
@@ -272,7 +272,7 @@ def findings(by: dict) -> list[str]:
             "joint speed against a deflection or stroke bound; the spring then does the positive "
             "work. The numbers above are physically checked (re-integration, dense-grid GRF and "
             "friction, impact momentum), so a ratio far below 0.8 is a property of the relaxed "
-            "problem and its limits, not an artefact of the mesh.",
+            "problem and its limits, not an artefact of the mesh."),
             "",
         ]
     seq = {c: by[(c, "zero")] for c in ("J1", "J2") if (c, "zero") in by and by[(c, "zero")].get("sequential_k") is not None}
@@ -294,9 +294,9 @@ def findings(by: dict) -> list[str]:
     z3, f3 = by.get(("J3", "zero")), by.get(("J3", "free"))
     if z3 and f3:
         out += [
-            f"**J3 (gamma = 0.0032):** {z3['J3']:.4g} -> {f3['J3']:.4g} (ratio {f3['J3'] / z3['J3']:.3g}, "
+            (f"**J3 (gamma = 0.0032):** {z3['J3']:.4g} -> {f3['J3']:.4g} (ratio {f3['J3'] / z3['J3']:.3g}, "
             f"seed 0.1107); on the k-free J3 optimum J1 = {f3['J1']:.4g} (seed 16.81), J2 = {f3['J2']:.4g} "
-            f"(seed 0.0899); k_opt = {f3['k']:.0f} N/m.",
+            f"(seed 0.0899); k_opt = {f3['k']:.0f} N/m."),
             "",
         ]
     failed = [f"{c} ({s})" for (c, s), r in by.items() if not r["success"]]

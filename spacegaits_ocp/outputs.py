@@ -15,6 +15,7 @@ from spacegaits_ocp.analysis.hildebrand import classify
 from spacegaits_ocp.solution import Solution
 from spacegaits_ocp.solve import SolveReport
 
+
 @dataclass
 class SolveOutcome:
     """What ``spacegaits solve`` reports for one problem, whatever its model.

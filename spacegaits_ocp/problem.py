@@ -211,7 +211,7 @@ class Problem:
         blob = json.dumps(changed, sort_keys=True, default=str)
         return hashlib.sha1(blob.encode()).hexdigest()
 
-    def with_changes(self, changes: dict[str, object], name: str | None = None) -> "Problem":
+    def with_changes(self, changes: dict[str, object], name: str | None = None) -> Problem:
         """Copy with ``{"table.key": value}`` changes (``"cost"`` for top-level keys), validated."""
         raw = copy.deepcopy(self.values)
         for dotted, value in changes.items():

@@ -111,15 +111,15 @@ def write_table4(results: Path) -> list[Path]:
         w.writerow(header)
         w.writerows(rows + extra)
     lines = ["# Seed 001 Table 4 (design optimisation, bound) beside this project's optima", "",
-             "Problems: `problems/quadruped_earth_design.toml`, `problems/quadruped_mars_design.toml` "
-             "(Table 3 robot, seed eq. 24 bounds, eq. 25 start, cost (time-mean of the summed |tau|)^2).",
+             ("Problems: `problems/quadruped_earth_design.toml`, `problems/quadruped_mars_design.toml` "
+             "(Table 3 robot, seed eq. 24 bounds, eq. 25 start, cost (time-mean of the summed |tau|)^2)."),
              "Regenerate: `python -m spacegaits_ocp.quadruped_table --solve`.", "",
              "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(r) + " |" for r in rows + extra]
-    lines += ["", "The seed's optimum comes from fmincon over 65-stride simulations with a PD leg "
+    lines += ["", ("The seed's optimum comes from fmincon over 65-stride simulations with a PD leg "
               "controller; here the periodic stride itself is the decision variable (direct "
               "collocation), and xdot_0, y_0, thetadot_0 are read at the apex of the constrained "
-              "flight (see `spacegaits_ocp/quadruped_table.py`)."]
+              "flight (see `spacegaits_ocp/quadruped_table.py`).")]
     (results / "table4.md").write_text("\n".join(lines) + "\n")
     return [results / "table4.md", results / "table4.csv"]
 

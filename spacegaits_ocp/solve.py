@@ -25,7 +25,7 @@ import numpy as np
 from spacegaits_ocp.analysis.checks import CheckReport, check_solution
 from spacegaits_ocp.models.biped import BipedModel, build_biped
 from spacegaits_ocp.problem import Problem
-from spacegaits_ocp.solution import SolverInfo, Solution
+from spacegaits_ocp.solution import Solution, SolverInfo
 from spacegaits_ocp.transcription.biped_gait import PHASE, BipedGaitOCP
 from spacegaits_ocp.transcription.mesh import refine
 from spacegaits_ocp.transcription.nlp import WARM_OPTIONS, NLPResult
@@ -293,7 +293,7 @@ def _solution(ocp: BipedGaitOCP, res: NLPResult) -> Solution:
 
 
 def multistart_ladder(problem: Problem, model: BipedModel, starts: int, workers: int, seed: int,
-                      tally: "_Tally", history: list, cost: str | None = None, progress=None,
+                      tally: _Tally, history: list, cost: str | None = None, progress=None,
                       also_from: list[Solution] = ()) -> tuple[MultistartResult, BipedGaitOCP, NLPResult]:
     """The multistart on the first mesh of :func:`presolve_ladder` (the file's mesh when there is
     none), its best optimum carried up the ladder to the file's mesh.

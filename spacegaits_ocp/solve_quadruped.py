@@ -503,8 +503,8 @@ def trajectory_columns(ocp) -> list[tuple[str, str, str]]:
     ]
     for leg in lay.legs:
         cols += [
-            (f"{g}_{leg}", "rad", f"{leg} leg angle from the downward normal (state in flight, from the "
-             "geometry in stance)"),
+            (f"{g}_{leg}", "rad", (f"{leg} leg angle from the downward normal (state in flight, from the "
+             "geometry in stance)")),
             (f"{g}_{leg}_dot", "rad/s", f"rate of {g}_{leg}"),
             (f"contact_{leg}", "-", f"1 when the {leg} foot is on the ground"),
             (f"leg_length_{leg}", "m", f"{leg} leg length (l0 in flight)"),

@@ -140,7 +140,7 @@ def parse_setting(option: str, problem: Problem, source: str = "command line") -
         if count < 1:
             raise InputError(source, f"--set {key}", parts[2], "COUNT: an integer >= 1")
         grid = np.linspace(start, stop, count)
-        values = tuple(int(round(v)) for v in grid) if isinstance(current, int) else tuple(float(v) for v in grid)
+        values = tuple(round(v) for v in grid) if isinstance(current, int) else tuple(float(v) for v in grid)
     else:
         values = tuple(_convert(v, current, key, source) for v in spec.split(","))
     return Setting(key, values)
@@ -301,7 +301,8 @@ def run_sweep(base: Problem, settings: list[Setting], out_dir: Path, workers: in
 
 def _run_dask(args, pending, finish, scheduler: str | None, workers: int) -> None:
     try:
-        from distributed import Client, LocalCluster, as_completed as dask_completed
+        from distributed import Client, LocalCluster
+        from distributed import as_completed as dask_completed
     except ImportError:
         raise InputError("command line", "--executor", "dask",
                          "an installed dask.distributed (pip install -e '.[dask]'), or --executor local") from None

@@ -50,7 +50,7 @@ def test_casadi_derivatives_match_finite_differences(fname):
         sizes = [a.size for a in args]
         split = np.cumsum(sizes)[:-1]
 
-        def flat(z):
+        def flat(z, fn=fn, split=split):
             out = fn(*np.split(z, split))
             out = out if isinstance(out, (list, tuple)) else [out]
             return np.concatenate([np.asarray(o).ravel() for o in out])
@@ -87,7 +87,7 @@ def test_passive_stance_conserves_energy(k):
     p = PAR.vector(k)
     rng = np.random.default_rng(int(k) + 3)
     x0 = random_state(rng, 0.5)
-    f = lambda t, x: np.array(MODEL.stance.ode(x, np.zeros(4), p)).ravel()  # noqa: E731
+    f = lambda t, x: np.array(MODEL.stance.ode(x, np.zeros(4), p)).ravel()
     sol = solve_ivp(f, (0, 0.4), x0, method="DOP853", rtol=1e-12, atol=1e-12, dense_output=True)
     E = [energy(sol.sol(t), p) for t in np.linspace(0, 0.4, 40)]
     assert np.max(np.abs(np.array(E) - E[0])) / abs(E[0]) < 1e-9
@@ -118,7 +118,7 @@ def test_grf_is_total_mass_times_com_acceleration():
         x = random_state(rng)
         u = rng.normal(0, 40, 4)
         p = PAR.vector(4000.0)
-        f = lambda xx: np.array(MODEL.kinematics(x=xx, p=p)["com_velocity"]).ravel()  # noqa: E731
+        f = lambda xx, p=p: np.array(MODEL.kinematics(x=xx, p=p)["com_velocity"]).ravel()
         xd = np.array(MODEL.stance.ode(x, u, p)).ravel()
         h = 1e-6
         a_com = (f(x + h * xd) - f(x - h * xd)) / (2 * h)
@@ -131,7 +131,7 @@ def test_impact_conserves_angular_momentum_about_the_new_stance_foot():
     for _ in range(20):
         x = random_state(rng, 1.0)
         p = PAR.vector(rng.uniform(0, 1e4))
-        x_plus, impulse, lifted = (np.array(v).ravel() for v in MODEL.impact(x, p))
+        x_plus, _impulse, _lifted = (np.array(v).ravel() for v in MODEL.impact(x, p))
         swing = np.array(MODEL.kinematics(x=x, p=p)["swing_foot"]).ravel()
         H_pre = float(MODEL.angular_momentum(x, swing, p))
         H_post = float(MODEL.angular_momentum(x_plus, np.zeros(2), p))
@@ -144,7 +144,7 @@ def test_impact_linear_momentum_change_is_the_impulse():
     for _ in range(10):
         x = random_state(rng, 1.0)
         p = PAR.vector(2000.0)
-        x_plus, impulse, lifted = (np.array(v).ravel() for v in MODEL.impact(x, p))
+        x_plus, impulse, _lifted = (np.array(v).ravel() for v in MODEL.impact(x, p))
         v_pre = np.array(MODEL.kinematics(x=x, p=p)["com_velocity"]).ravel()
         v_post = np.array(MODEL.kinematics(x=x_plus, p=p)["com_velocity"]).ravel()
         np.testing.assert_allclose(M * (v_post - v_pre), impulse, atol=1e-10)
@@ -178,7 +178,7 @@ def test_impact_residual_agrees_with_the_explicit_map():
     dq_plus = np.linalg.solve(RELABEL, x_plus[5:])
     dqe = np.r_[dq_plus, lifted]
     assert np.max(np.abs(np.array(MODEL.impact_residual(x, dqe, impulse, p)))) < 1e-9
-    xp2, lifted2 = (np.array(v).ravel() for v in MODEL.impact_post(x, dqe))
+    xp2, _lifted2 = (np.array(v).ravel() for v in MODEL.impact_post(x, dqe))
     np.testing.assert_allclose(xp2, x_plus, atol=1e-12)
     # With the new stance foot at rest, the relabelled state moves the former stance foot
     # (now the swing foot) exactly as the extended coordinates say.

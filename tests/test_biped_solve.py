@@ -5,8 +5,8 @@ import json
 
 import numpy as np
 import pytest
-
 from conftest import PROBLEM_DIR
+
 from spacegaits_ocp import cli
 from spacegaits_ocp.outputs import TRAJECTORY_COLUMNS, write_results
 from spacegaits_ocp.problem import load

@@ -60,5 +60,5 @@ def test_cli_bodies_prints_table(monkeypatch, capsys):
     assert cli.main(["bodies", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["g_earth"] == 9.81
-    moon = [b for b in data["bodies"] if b["name"] == "Moon"][0]
+    moon = next(b for b in data["bodies"] if b["name"] == "Moon")
     assert moon["escape_velocity"] == 2400.0 and moon["g"] == pytest.approx(0.163 * 9.81)

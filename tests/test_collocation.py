@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-
 from known_problems import min_time_bang_bang, rest_to_rest
+
 from spacegaits_ocp.transcription.collocation import CollocationScheme
 
 SCHEMES = ["radau", "legendre"]

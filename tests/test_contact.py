@@ -7,6 +7,7 @@ finite differences.
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 import math
 
@@ -18,11 +19,26 @@ from scipy.optimize import brentq
 from spacegaits_ocp import cli
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.contact import (
-    LAW_INPUTS, Soil, contact_law, equivalent_contact, final_depth_undamped, friction_cone,
-    hunt_crossley, kelvin_voigt, linearise_ground, series, shape_deformation,
-    shape_deformation_compression, shape_deformation_restitution)
+    LAW_INPUTS,
+    Soil,
+    contact_law,
+    equivalent_contact,
+    final_depth_undamped,
+    friction_cone,
+    hunt_crossley,
+    kelvin_voigt,
+    linearise_ground,
+    series,
+    shape_deformation,
+    shape_deformation_compression,
+    shape_deformation_restitution,
+)
 from spacegaits_ocp.simulate.impact import (
-    SEED_DROP, DropExperiment, simulate_impact, simulate_repeated_drops)
+    SEED_DROP,
+    DropExperiment,
+    simulate_impact,
+    simulate_repeated_drops,
+)
 
 NO_GRAVITY_IN_CONTACT = DropExperiment(gravity_in_contact=False)
 
@@ -143,14 +159,14 @@ def test_memory_eq19_lambda_c_one_lambda_r_non_decreasing_to_cap():
     assert [s.lambda_c for s in seq] == [1.0] * 6
     lr = [s.lambda_r for s in seq]
     assert lr == pytest.approx([1.5, 2.1, 2.94, 3.0, 3.0, 3.0])
-    assert all(b >= a for a, b in zip(lr, lr[1:]))
+    assert all(b >= a for a, b in itertools.pairwise(lr))
 
 
 def test_memory_eq20_compacts_until_elastic_eq21():
     soil = Soil(K=1.0, B=0.0, lambda_r=1.5, memory="eq20", growth=1.5, lambda_max=3.0)
     seq = soil.memory_sequence(6)
     assert seq[0].lambda_c == 1.0
-    for a, b in zip(seq, seq[1:]):
+    for a, b in itertools.pairwise(seq):
         assert b.lambda_c == a.lambda_r                      # eq. 20
     assert [s.lambda_r for s in seq] == pytest.approx([1.5, 2.25, 3.0, 3.0, 3.0, 3.0])
     assert [s.elastic for s in seq] == [False, False, False, True, True, True]  # eq. 21 from impact 4
@@ -294,7 +310,7 @@ def test_repeated_drops_follow_the_soil_memory():
     assert rd.spots[-1].surface == pytest.approx(sum(r.final_depth for r in rd.results), rel=1e-12)
     # the surface sank, so each fall is longer
     v = [r.impact_velocity for r in rd.results]
-    assert all(b > a for a, b in zip(v, v[1:]))
+    assert all(b > a for a, b in itertools.pairwise(v))
     # compacted soil: impact 4 is elastic (eq. 21) and leaves no further set
     assert rd.spots[3].elastic and rd.results[3].final_depth == 0.0
     assert rd.results[0].final_depth > 0

@@ -31,7 +31,7 @@ def make_footfalls(period, duty, offsets, n_strides, rate, jitter=None):
     ``k`` and stays down for ``duty * period`` (``duty`` a number, a dict per foot, or a
     function of the stride index ``k``).  Samples at ``rate`` Hz over ``n_strides`` periods.
     """
-    n = int(round(n_strides * period * rate))
+    n = round(n_strides * period * rate)
     t = np.arange(n + 1) / rate
     contacts = {}
     for foot, off in offsets.items():
@@ -211,7 +211,7 @@ def test_steady_state_starts_at_the_right_extremum():
     # 0.05 exp(-0.8 (k + 0.5)): with tolerance 1.5 mm pair 4 (2.0 mm off) fails and
     # pair 5 (t = 2.0 s, 0.92 mm and 0.61 mm off) is the first steady one.
     period = 0.4
-    duty = lambda k: 0.3 if k < 5 else 0.5    # noqa: E731 - transient strides differ
+    duty = lambda k: 0.3 if k < 5 else 0.5
     t, c = make_footfalls(period, duty, {"hind": 0.0, "fore": 0.15}, 25, 1000)
     y = decaying_bounce(t, period)
     res = classify(t, c, y, tolerance=1.5e-3)
@@ -265,8 +265,7 @@ def write_csv(path, t, contacts, y=None, extra=True):
     cols.update({f"contact_{f}": v for f, v in contacts.items()})
     with open(path, "w") as fh:
         fh.write(",".join(cols) + "\n")
-        for i in range(len(t)):
-            fh.write(",".join(f"{cols[k][i]:.10g}" for k in cols) + "\n")
+        fh.writelines(",".join(f"{cols[k][i]:.10g}" for k in cols) + "\n" for i in range(len(t)))
     return path
 
 
@@ -352,7 +351,7 @@ def test_cli_bad_csv_exit_2_names_file_and_column(tmp_path, run_cli, text, colum
 
 def test_cli_missing_file_and_bad_option(tmp_path, run_cli):
     missing = tmp_path / "nope.csv"
-    code, out, err = run_cli("classify", str(missing))
+    code, _out, err = run_cli("classify", str(missing))
     assert code == 2 and str(missing) in err and "existing CSV file" in err
     t, c = make_footfalls(0.4, 0.3, {"hind": 0.0, "fore": 0.1}, 4, 200)
     path = write_csv(tmp_path / "ok.csv", t, c)

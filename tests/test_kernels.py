@@ -5,11 +5,10 @@ checks against finite differences)."""
 import casadi as ca
 import numpy as np
 import pytest
+from known_problems import double_integrator_phase
 
 from spacegaits_ocp.transcription import kernels
 from spacegaits_ocp.transcription.collocation import CollocationScheme, PhaseGrid
-
-from known_problems import double_integrator_phase
 
 pytestmark = pytest.mark.skipif(not kernels.compiler_available(), reason="no C compiler")
 
@@ -109,11 +108,11 @@ def test_mapped_nlp_derivatives_through_the_compiled_kernel(tmp_path, monkeypatc
 def test_biped_nlp_derivatives_with_and_without_the_compiled_kernel():
     """The shipped biped's whole NLP (k free): gradient, Jacobian and Hessian agree.  Uses the
     default cache, so it also compiles the kernel that the biped solves of this session load."""
+    from conftest import PROBLEM_DIR
+
     from spacegaits_ocp.models.biped import build_biped
     from spacegaits_ocp.problem import load
     from spacegaits_ocp.transcription.biped_gait import BipedGaitOCP
-
-    from conftest import PROBLEM_DIR
 
     model = build_biped()
     out = []

@@ -5,6 +5,7 @@ from pathlib import Path
 import pytest
 
 from spacegaits_ocp import cli
+from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.problem import SCHEMA, from_dict, load, schema_markdown
 
 PROBLEMS = sorted((Path(__file__).parent.parent / "problems").glob("biped_*.toml"))
@@ -89,7 +90,7 @@ def test_defaults_and_changes_validate():
     assert prob.cost == "J1" and prob["gait"]["speed_min"] == 0.80
     changed = prob.with_changes({"cost": "J2", "stiffness.mode": "fixed"})
     assert changed.cost == "J2" and changed["stiffness"]["mode"] == "fixed"
-    with pytest.raises(Exception):
+    with pytest.raises(InputError):
         prob.with_changes({"robot.gravity": -1.0})
 
 

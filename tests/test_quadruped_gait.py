@@ -13,16 +13,16 @@ import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import casadi as ca  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from scipy.integrate import solve_ivp  # noqa: E402
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
 
-from spacegaits_ocp.errors import InputError  # noqa: E402
-from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model  # noqa: E402
-from spacegaits_ocp.simulate.reintegrate import reintegrate  # noqa: E402
-from spacegaits_ocp.transcription.multiphase import MultiphaseOCP  # noqa: E402
-from spacegaits_ocp.transcription.quadruped_gait import (  # noqa: E402
+from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
+from spacegaits_ocp.simulate.reintegrate import reintegrate
+from spacegaits_ocp.transcription.multiphase import MultiphaseOCP
+from spacegaits_ocp.transcription.quadruped_gait import (
     SEQUENCES,
     QuadrupedGaitOCP,
     QuadrupedGaitSettings,
@@ -134,7 +134,7 @@ def test_escape_velocity_constraint_is_the_takeoff_speed():
         o, _ = groups[name]
         v = call(ph.outputs, x=vals[j].X[:, 0], xdot=np.zeros(ph.nx), u=np.zeros(2), p=vals[j].p)["com_velocity"]
         assert g[o] == pytest.approx(v @ v, rel=1e-12)
-        ub = [grp[3] for grp in ocp.nlp._g if grp[0] == name][0]  # (name, expr, lb, ub, scale)
+        ub = next(grp[3] for grp in ocp.nlp._g if grp[0] == name)  # (name, expr, lb, ub, scale)
         assert ub[0] == pytest.approx(2400.0**2)
 
 
@@ -251,7 +251,7 @@ def test_bound_apex_is_the_reintegrated_flight_maximum():
 
 def test_bound_seed_cost_slacks_are_exact():
     """The minimised M^2 (M from the |tau| slacks) equals (1/T sum h |tau|)^2 of the torques."""
-    ocp, res = solved("bound_fixed")
+    _ocp, res = solved("bound_fixed")
     total = sum(v.duration / v.U.shape[1] * np.abs(v.U).sum() for v in res.phases)
     mean_abs = total / res.stride_time
     assert res.nlp.f == pytest.approx(mean_abs**2, rel=1e-6)
@@ -266,7 +266,7 @@ def test_free_design_bound_stays_in_seed_bounds_and_beats_fixed_design():
     """k, l0, d free within the seed's eq. (24); the fixed design (k = 4200, l0 = 0.30,
     d = 0.25) is feasible there, so the free optimum is no worse."""
     _, fixed = solved("bound_fixed")
-    ocp, res = solved("bound_free")
+    _ocp, res = solved("bound_free")
     assert res.success, res.status
     assert 100 - 1e-4 <= res.k <= 20000 + 1e-3
     assert 0.20 - 1e-8 <= res.l0 <= 0.40 + 1e-8

@@ -10,14 +10,14 @@ import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import casadi as ca  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from scipy.integrate import solve_ivp  # noqa: E402
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
 
-from spacegaits_ocp.errors import InputError  # noqa: E402
-from spacegaits_ocp.models.quadruped_coronal import CoronalParameters, coronal_model  # noqa: E402
-from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model  # noqa: E402
+from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.models.quadruped_coronal import CoronalParameters, coronal_model
+from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
 
 MODELS = {
     "sagittal": (sagittal_model, SagittalParameters),
@@ -584,7 +584,7 @@ def test_touchdown_impact_conservation(name, source, target):
         if source == 0 and len(landing) == 1:
             j = landing[0]
             leg = lay.legs[j]
-            foot, n = _impulse_line(out_pre, leg)
+            _foot, n = _impulse_line(out_pre, leg)
             e = np.array([n[1], -n[0]])
             assert (P1 - P0) @ e == pytest.approx(0.0, abs=1e-11 * scale)
             assert np.linalg.norm(P1 - P0) > 1e-4 * scale
@@ -677,7 +677,10 @@ def test_touchdown_map_with_massless_legs_is_finite_and_the_identity_on_rates():
     map is the plastic impact (body velocities change)."""
     import numpy as np
 
-    from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
+    from spacegaits_ocp.models.quadruped_sagittal import (
+        SagittalParameters,
+        sagittal_model,
+    )
 
     model = sagittal_model()
     rng = np.random.default_rng(3)

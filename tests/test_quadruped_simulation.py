@@ -20,21 +20,23 @@ from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
+import itertools
 
-from spacegaits_ocp.models.virtual_leg import PARAM_ROLES  # noqa: E402
-from spacegaits_ocp.simulate.quadruped_hybrid import (  # noqa: E402
+import numpy as np
+import pytest
+
+from spacegaits_ocp.models.virtual_leg import PARAM_ROLES
+from spacegaits_ocp.simulate.quadruped_hybrid import (
     STOP_REASONS,
     HybridState,
     QuadrupedHybridSimulator,
     SimulationSettings,
     simulate_gait,
 )
-from spacegaits_ocp.simulate.quadruped_reference import reference_from_solve  # noqa: E402
-from spacegaits_ocp.simulate.quadruped_setup import simulate_reference, write_simulation  # noqa: E402
-from spacegaits_ocp.terrain.files import load_terrain  # noqa: E402
-from spacegaits_ocp.transcription.quadruped_gait import (  # noqa: E402
+from spacegaits_ocp.simulate.quadruped_reference import reference_from_solve
+from spacegaits_ocp.simulate.quadruped_setup import simulate_reference, write_simulation
+from spacegaits_ocp.terrain.files import load_terrain
+from spacegaits_ocp.transcription.quadruped_gait import (
     QuadrupedGaitSettings,
     solve_bound,
 )
@@ -87,7 +89,7 @@ def test_passive_rigid_simulation_conserves_energy_between_impacts():
     cuts = sorted({ev["t"] for ev in events})
     edges = [t[0]] + cuts + [t[-1]]
     checked = 0
-    for a, b in zip(edges[:-1], edges[1:]):
+    for a, b in itertools.pairwise(edges):
         sel = (t > a) & (t < b)
         if np.count_nonzero(sel) > 5:
             assert np.ptp(e[sel]) < 1e-8 * scale, (a, b, np.ptp(e[sel]))
@@ -205,7 +207,7 @@ def test_open_loop_run_drifts_away_as_the_multiplier_says():
     drift = [s.drift["max_abs"] for s in res.strides]
     assert len(drift) >= 6
     # growth by a factor of several per stride once above round-off
-    grow = [b / a for a, b in zip(drift[3:-1], drift[4:]) if a > 1e-6]
+    grow = [b / a for a, b in itertools.pairwise(drift) if a > 1e-6]
     assert grow and np.median(grow) > 2.0
 
 
@@ -302,7 +304,7 @@ def test_bound_on_rock_spikes_runs_and_reports():
 
 
 def _cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "spacegaits_ocp", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "spacegaits_ocp", *args], capture_output=True, text=True, check=False,
                           cwd=cwd, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
 
 

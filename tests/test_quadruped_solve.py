@@ -17,12 +17,12 @@ from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
+import numpy as np
+import pytest
 
-from spacegaits_ocp import problem as problem_file  # noqa: E402
-from spacegaits_ocp.commands.solve import backend  # noqa: E402
-from spacegaits_ocp.solve_quadruped import load_result  # noqa: E402
+from spacegaits_ocp import problem as problem_file
+from spacegaits_ocp.commands.solve import backend
+from spacegaits_ocp.solve_quadruped import load_result
 
 ROOT = Path(__file__).parent.parent
 SHIPPED = sorted((ROOT / "problems").glob("quadruped_*.toml"))

@@ -9,13 +9,16 @@ import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import casadi as ca  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
+import casadi as ca
+import numpy as np
+import pytest
 
-from spacegaits_ocp.transcription import kernels  # noqa: E402
-from spacegaits_ocp.transcription.collocation import PhaseGrid  # noqa: E402
-from spacegaits_ocp.transcription.quadruped_gait import QuadrupedGaitOCP, QuadrupedGaitSettings  # noqa: E402
+from spacegaits_ocp.transcription import kernels
+from spacegaits_ocp.transcription.collocation import PhaseGrid
+from spacegaits_ocp.transcription.quadruped_gait import (
+    QuadrupedGaitOCP,
+    QuadrupedGaitSettings,
+)
 
 
 def _ocp(**kw) -> QuadrupedGaitOCP:

@@ -24,3 +24,10 @@ def test_every_command_is_documented():
 
     for name in COMMAND_MODULES:
         assert f"| `{name}" in README, name
+
+
+def test_ci_installs_as_the_readme_says():
+    ci = (Path(__file__).resolve().parent.parent / ".ci" / "run").read_text(encoding="utf-8")
+    install = next(line.strip() for line in README.splitlines() if line.strip().startswith("python -m pip install -e"))
+    assert install in ci.splitlines()
+    assert "python -m pytest" in ci.splitlines()

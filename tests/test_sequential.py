@@ -3,7 +3,11 @@
 import numpy as np
 import pytest
 
-from spacegaits_ocp.analysis.sequential import LEGS, costs_with_stiffness, sequential_stiffness
+from spacegaits_ocp.analysis.sequential import (
+    LEGS,
+    costs_with_stiffness,
+    sequential_stiffness,
+)
 
 GAMMA = 0.0032
 

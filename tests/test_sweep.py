@@ -5,13 +5,12 @@ import json
 import tomllib
 
 import pytest
+from conftest import PROBLEM_DIR
 
 from spacegaits_ocp import cli
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.problem import SCHEMA, from_dict, load
 from spacegaits_ocp.sweep import Setting, case_problem, cases, parse_setting, run_sweep
-
-from conftest import PROBLEM_DIR
 
 BASE = PROBLEM_DIR / "biped_J1_k0.toml"
 #: A coarse, quick variant of the shipped problem (the sweep machinery is under test here,

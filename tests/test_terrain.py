@@ -38,7 +38,7 @@ TERRAINS = ROOT / "terrains"
 
 
 def _cli(*args, stdin: str | None = None, cwd=None):
-    return subprocess.run([sys.executable, "-m", "spacegaits_ocp", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "spacegaits_ocp", *args], capture_output=True, text=True, check=False,
                           input=stdin, cwd=cwd, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
 
 

@@ -23,7 +23,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from spacegaits_ocp.simulate.fast_function import FastFunction
-from spacegaits_ocp.simulate.reintegrate import Reintegration, integrate_passive, reintegrate
+from spacegaits_ocp.simulate.reintegrate import (
+    Reintegration,
+    integrate_passive,
+    reintegrate,
+)
 from spacegaits_ocp.solution import Solution
 
 

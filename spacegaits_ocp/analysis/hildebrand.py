@@ -87,10 +87,11 @@ Gait class (boundaries: :class:`GaitBoundaries`)
 from __future__ import annotations
 
 import csv
+import itertools
 import math
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterator, Mapping
 
 import numpy as np
 
@@ -138,6 +139,10 @@ class GaitBoundaries:
     pronk_border: float = 0.03
     walk_run_duty_factor: float = 0.5
     symmetry_band: float = 0.1
+
+
+#: The default class boundaries (one frozen instance).
+DEFAULT_BOUNDARIES = GaitBoundaries()
 
 
 @dataclass
@@ -546,7 +551,7 @@ def alternating_extrema(y) -> tuple[np.ndarray, np.ndarray]:
     s = np.sign(np.diff(y))
     nz = np.flatnonzero(s)
     maxima, minima = [], []
-    for a, b in zip(nz[:-1], nz[1:]):
+    for a, b in itertools.pairwise(nz):
         if s[a] > 0 and s[b] < 0:
             maxima.append(a + 1)
         elif s[a] < 0 and s[b] > 0:
@@ -636,7 +641,7 @@ def foot_strides(t, contact, steady_from: float | None) -> FootStrides:
     """Strides and duty factors of one foot (see the module docstring)."""
     td, lo, intervals = footfalls(t, contact)
     s0, s1, sl, df = [], [], [], []
-    for a, b in zip(td[:-1], td[1:]):
+    for a, b in itertools.pairwise(td):
         between = lo[(lo > a) & (lo < b)]
         if between.size != 1:
             continue
@@ -673,7 +678,7 @@ def phase_values(
     a = np.asarray(td_stride, dtype=float)
     o = np.asarray(td_other, dtype=float)
     s0, s1, val = [], [], []
-    for start, end in zip(a[:-1], a[1:]):
+    for start, end in itertools.pairwise(a):
         for other in o[(o >= start) & (o < end)]:
             s0.append(start)
             s1.append(end)
@@ -707,7 +712,7 @@ def classify_gait(
     phase_relationship: float | None,
     mean_duty_factor: float | None,
     pair_offsets: Mapping[str, float | None] | None = None,
-    boundaries: GaitBoundaries = GaitBoundaries(),
+    boundaries: GaitBoundaries = DEFAULT_BOUNDARIES,
 ) -> tuple[str, str | None]:
     """Gait class and mode from the Hildebrand variables (see the module docstring).
 
@@ -782,7 +787,7 @@ def classify(
     contacts: Mapping[str, object],
     y=None,
     tolerance: float = DEFAULT_TOLERANCE,
-    boundaries: GaitBoundaries = GaitBoundaries(),
+    boundaries: GaitBoundaries = DEFAULT_BOUNDARIES,
     source: str = "classify()",
 ) -> HildebrandResult:
     """Hildebrand duty factors, phase relationship and gait class of a sampled motion.

@@ -20,7 +20,7 @@ def run(args) -> int:
     for path in files:
         prob = problem_file.load(path)
         k_mode = prob["stiffness"]["mode"] if "stiffness" in prob.values else prob["design"]["k_mode"]
-        print(f"{str(path):42s} model={prob.model:8s} cost={prob.cost}  k={k_mode:5s}  "
+        print(f"{path!s:42s} model={prob.model:8s} cost={prob.cost}  k={k_mode:5s}  "
               f"{prob['']['description']}")
     if not files:
         print(f"no problem files in {args.dir}/")

@@ -15,7 +15,6 @@ from pathlib import Path
 from spacegaits_ocp import problem as problem_file
 from spacegaits_ocp.commands.arguments import int_at_least
 
-
 #: The module and function that solve and write a problem, by (model family, transcription
 #: method); each returns a :class:`~spacegaits_ocp.outputs.SolveOutcome`.  The family is the
 #: model name up to its first underscore (``quadruped_sagittal`` -> ``quadruped``).

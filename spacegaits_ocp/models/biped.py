@@ -28,6 +28,7 @@ constant and the stiffness k, so that k can be a decision variable.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields
+from typing import ClassVar
 
 import casadi as ca
 import numpy as np
@@ -94,7 +95,7 @@ class BipedParameters:
     friction: float = 0.6
 
     #: Units of each field, for documentation and summary.json.
-    UNITS = {
+    UNITS: ClassVar[dict[str, str]] = {
         "foot_mass": "kg",
         "leg_mass": "kg",
         "hip_mass": "kg",
@@ -294,7 +295,7 @@ def build_biped() -> BipedModel:
     for _, m, r in pts_e:
         J = ca.jacobian(r, qe)
         De += m * (J.T @ J)
-    swing_e = dict((n, r) for n, _, r in pts_e)["swing_foot"]
+    swing_e = {n: r for n, _, r in pts_e}["swing_foot"]
     E = ca.jacobian(swing_e, qe)
     De = ca.substitute(De, base, ca.DM.zeros(2))
     E = ca.substitute(E, base, ca.DM.zeros(2))

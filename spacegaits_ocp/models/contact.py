@@ -38,8 +38,8 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Mapping
 from dataclasses import dataclass, fields, replace
-from typing import Mapping
 
 import casadi as ca
 
@@ -352,7 +352,7 @@ class Soil:
             bad("lambda_max", f"a cap >= lambda_r = {self.lambda_r!r}")
 
     @classmethod
-    def from_mapping(cls, data: Mapping[str, object], source: str, prefix: str = "") -> "Soil":
+    def from_mapping(cls, data: Mapping[str, object], source: str, prefix: str = "") -> Soil:
         """Build a soil from a table (e.g. a TOML section), rejecting unknown keys.
 
         Parameters
@@ -414,7 +414,7 @@ class Soil:
             out.append(self.after_impact(out[-1], 0.0))
         return out[:count]
 
-    def with_lambdas(self, spot: SpotState) -> "Soil":
+    def with_lambdas(self, spot: SpotState) -> Soil:
         """This soil with the ratios of ``spot`` (and no memory) for one impact."""
         return replace(self, lambda_c=spot.lambda_c, lambda_r=spot.lambda_r, memory="none",
                        growth=1.0, lambda_max=math.inf)

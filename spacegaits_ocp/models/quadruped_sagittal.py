@@ -87,7 +87,7 @@ class SagittalParameters(VirtualLegParameters):
     """
 
     m: float = 9.0
-    I: float = 0.56  # noqa: E741 - the seed's symbol
+    I: float = 0.56
     m_l: float = 0.62
     I_l: float = 0.62 * 0.15**2 / 12.0
     l_l: float = 0.075

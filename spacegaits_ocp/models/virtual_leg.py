@@ -38,7 +38,7 @@ Equations of motion per phase: ``L = T - V_gravity``,
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from functools import lru_cache
+from functools import cache
 
 import casadi as ca
 import numpy as np
@@ -620,7 +620,7 @@ _TRANSITIONS = (
 )
 
 
-@lru_cache(maxsize=None)
+@cache
 def build_virtual_leg_model(layout: PlaneLayout) -> VirtualLegModel:
     """Build every phase and transition of the two-VLeg model of ``layout``.
 

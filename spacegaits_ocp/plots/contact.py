@@ -9,8 +9,8 @@ or several (one curve each, e.g. several lambda or B).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from spacegaits_ocp.plots.style import STYLE, new_figure, save_figure
 

@@ -7,12 +7,13 @@ as in the seed's figures.
 
 from __future__ import annotations
 
-from typing import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from spacegaits_ocp.analysis.hildebrand import (
+    DEFAULT_BOUNDARIES,
     SYMMETRICAL_CLASSES,
     GaitBoundaries,
     HildebrandPoint,
@@ -125,7 +126,7 @@ def plot_hildebrand_graph(
     path,
     *,
     title: str | None = None,
-    boundaries: GaitBoundaries = GaitBoundaries(),
+    boundaries: GaitBoundaries = DEFAULT_BOUNDARIES,
     show_symmetrical: bool = False,
 ) -> str:
     """(Multiple) Hildebrand graph: mean duty factor (x) vs phase relationship (y), one dot per run.

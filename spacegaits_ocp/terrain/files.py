@@ -212,7 +212,7 @@ def terrain_from_dict(raw: dict, source: str = "<terrain>", default_name: str = 
         return names.index(value)
 
     L, s = top["length"], top["segment_length"]
-    n = int(round(L / s))
+    n = round(L / s)
     if n < 2:
         raise InputError(source, "length", L, f">= 2 segments of {s:g} m")
     if n > 200000:
@@ -259,7 +259,7 @@ def terrain_from_dict(raw: dict, source: str = "<terrain>", default_name: str = 
         rng = np.random.default_rng(rocks["seed"])
         # random rocks on the path ahead of the robot's start
         # (each rock takes two segments; random rocks do not overlap)
-        first = int(math.ceil(-top["start"] / s)) + 2
+        first = math.ceil(-top["start"] / s) + 2
         slots = np.arange(first, n - 1, 2)
         if rocks["random_count"] > slots.size:
             raise InputError(source, "rocks.random_count", rocks["random_count"],
@@ -284,7 +284,7 @@ def terrain_from_dict(raw: dict, source: str = "<terrain>", default_name: str = 
         return TerrainPath(segment_length=s, angles=angles, global_angles=glob, ground_index=gidx,
                            rocks=rock_list, **common)
     lat = _table(source, "lateral", tables.get("lateral", {}), TERRAIN_SCHEMA["lateral"])
-    nz = int(round(top["width"] / top["cell_width"]))
+    nz = round(top["width"] / top["cell_width"])
     if nz < 1:
         raise InputError(source, "width", top["width"], f">= cell_width = {top['cell_width']:g} m")
     return TerrainArea(cell_length=s, cell_width=top["cell_width"], pitch=np.repeat(angles[:, None], nz, 1),

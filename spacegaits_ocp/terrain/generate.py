@@ -56,7 +56,7 @@ def parse_range(text: str, option: str, unit: str = "") -> list[float]:
             lo, hi, step = parts
             if not (step > 0 and hi >= lo):
                 raise ValueError
-            n = int(math.floor((hi - lo) / step + 1e-9)) + 1
+            n = math.floor((hi - lo) / step + 1e-9) + 1
             if n > 10000:
                 raise ValueError
             return [lo + k * step for k in range(n)]

@@ -35,7 +35,11 @@ import numpy as np
 from spacegaits_ocp.costs import CostExpressions, build_costs, energy_integrand
 from spacegaits_ocp.models.biped import RELABEL, BipedModel, BipedParameters
 from spacegaits_ocp.problem import Problem
-from spacegaits_ocp.transcription.collocation import CollocationScheme, GridScales, PhaseGrid
+from spacegaits_ocp.transcription.collocation import (
+    CollocationScheme,
+    GridScales,
+    PhaseGrid,
+)
 from spacegaits_ocp.transcription.nlp import NLP, NLPResult
 
 PHASE = "single_support"

@@ -90,7 +90,7 @@ class CollocationScheme:
     B: np.ndarray
 
     @classmethod
-    def make(cls, scheme: str, degree: int) -> "CollocationScheme":
+    def make(cls, scheme: str, degree: int) -> CollocationScheme:
         if scheme not in SCHEMES:
             raise ValueError(f"scheme must be one of {SCHEMES}, got {scheme!r}")
         if not 1 <= degree <= MAX_DEGREE:
@@ -162,7 +162,7 @@ class GridScales:
     residual: np.ndarray
 
     @classmethod
-    def unit(cls, phase: Phase) -> "GridScales":
+    def unit(cls, phase: Phase) -> GridScales:
         return cls(np.ones(phase.nx), np.ones(phase.nx), np.ones(phase.nu), np.ones(phase.nx))
 
 
@@ -286,12 +286,12 @@ class PhaseGrid:
         path: ca.Function | None = None,
         integrand: ca.Function | None = None,
         prefix: str | None = None,
-        scales: "GridScales | None" = None,
+        scales: GridScales | None = None,
         p_constant: np.ndarray | None = None,
         compile: bool = False,
         time_scaled: bool = False,
         duration_scale: float | None = None,
-    ) -> "PhaseGrid":
+    ) -> PhaseGrid:
         """Declare the phase's variables and its collocation constraints.
 
         Parameters

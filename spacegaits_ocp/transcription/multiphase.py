@@ -61,15 +61,19 @@ Constraint groups are the per-phase collocation groups in phase order, then
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 import casadi as ca
 import numpy as np
 
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.phase import Phase
-from spacegaits_ocp.transcription.collocation import CollocationScheme, GridScales, PhaseGrid
+from spacegaits_ocp.transcription.collocation import (
+    CollocationScheme,
+    GridScales,
+    PhaseGrid,
+)
 from spacegaits_ocp.transcription.nlp import NLP, NLPResult
 
 
@@ -278,7 +282,7 @@ class MultiphaseOCP:
         p_constant: np.ndarray | None = None,
         compile: bool = False,
         time_scaled: bool = False,
-    ) -> "MultiphaseOCP":
+    ) -> MultiphaseOCP:
         """Declare the stride's variables and constraints in ``nlp``.
 
         Parameters

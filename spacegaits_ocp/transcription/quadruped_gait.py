@@ -499,7 +499,7 @@ class QuadrupedGaitOCP:
     def state_role(self, name: str) -> str:
         """``horizontal``, ``vertical``, ``angle`` or ``leg`` for a coordinate name (rates: the
         coordinate's role)."""
-        base = name[:-4] if name.endswith("_dot") else name
+        base = name.removesuffix("_dot")
         lay = self.layout
         return {lay.horizontal: "horizontal", lay.vertical: "vertical", lay.angle: "angle"}.get(base, "leg")
 
@@ -1064,7 +1064,7 @@ class QuadrupedGaitOCP:
                 vals[f"{pre}.power_pos"] = np.maximum(P, 0.0)
                 vals[f"{pre}.power_neg"] = np.maximum(-P, 0.0)
 
-    def guess_from_result(self, res: "QuadrupedGaitResult") -> np.ndarray:
+    def guess_from_result(self, res: QuadrupedGaitResult) -> np.ndarray:
         """Decision vector of this NLP from a solution of the same problem on another mesh.
 
         States are interpolated (linearly, over the old mesh and collocation points) to
@@ -1282,11 +1282,11 @@ def solve_bound(settings: QuadrupedGaitSettings | None = None, params: SagittalP
 
 __all__ = [
     "COSTS",
+    "SEQUENCES",
     "GuessShape",
     "QuadrupedGaitOCP",
     "QuadrupedGaitResult",
     "QuadrupedGaitSettings",
-    "SEQUENCES",
     "solve_bound",
     "solve_gait",
 ]
