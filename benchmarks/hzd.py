@@ -24,10 +24,11 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
 
-from spacegaits_ocp.models.biped import BipedParameters, build_biped
+from spacegaits_ocp.models.biped import build_biped
 from spacegaits_ocp.models.biped_hzd import build_biped_hzd
 from spacegaits_ocp.problem import load
 from spacegaits_ocp.solve_hzd import check_functions, solve_hzd_problem
+from spacegaits_ocp.transcription.biped_gait import robot_parameters
 from spacegaits_ocp.transcription.hzd import hzd_kernels
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -48,7 +49,7 @@ def main(argv: list[str]) -> int:
         M = prob["transcription"]["bezier_degree"]
         hzd[M] = build_biped_hzd(model, M)
         t0, c0 = time.perf_counter(), time.process_time()
-        k = hzd_kernels(model, hzd[M], BipedParameters(**prob["robot"]), compile=True)
+        k = hzd_kernels(model, hzd[M], robot_parameters(prob), compile=True)
         fns = check_functions(model, hzd[M], compile=True)
         print(f"kernels: compiled = {k.compiled} (check functions {fns.compiled}), NLP kernels' code generation "
               f"and gcc {k.seconds:.1f} s (0: cached); all {time.perf_counter() - t0:.2f} s wall, "

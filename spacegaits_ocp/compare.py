@@ -92,13 +92,13 @@ class Case:
 
 
 def case_problem(base: Problem, cost: str, stiffness: str) -> Problem:
-    changes = {"cost": cost, "stiffness.mode": "fixed" if stiffness == "zero" else "free"}
+    changes = {"cost": cost, "design.k_mode": "fixed" if stiffness == "zero" else "free"}
     if stiffness == "zero":
-        changes["stiffness.value"] = 0.0
-    elif base["stiffness"]["mode"] == "fixed":
+        changes["design.k"] = 0.0
+    elif base["design"]["k_mode"] == "fixed":
         # A fixed-k base file: use its value as the initial guess inside the default bounds.
-        st = base["stiffness"]
-        changes["stiffness.value"] = min(max(st["value"], st["min"]), st["max"])
+        ds = base["design"]
+        changes["design.k"] = min(max(ds["k"], ds["k_min"]), ds["k_max"])
     return base.with_changes(changes, name=f"{base.name}__{cost}_{'k0' if stiffness == 'zero' else 'kfree'}")
 
 
@@ -137,8 +137,8 @@ def run_comparison(base: Problem, out_dir: Path, costs=("J1", "J2", "J3"), stiff
         summary = write_results(report, case_dir, plots=plots)
         seq = None
         if stiff == "zero":
-            st = base["stiffness"]
-            seq = sequential_stiffness(report.solution, cost, base[""]["gamma"], st["min"], st["max"])
+            ds = base["design"]
+            seq = sequential_stiffness(report.solution, cost, base[""]["gamma"], ds["k_min"], ds["k_max"])
         done[(cost, stiff)] = Case(cost, stiff, report, summary, seq)
         write_tables(base, list(done.values()), out_dir, plots=False)
     cases = list(done.values())

@@ -144,7 +144,7 @@ def summary_dict(report: SolveReport) -> dict:
         **summary_head(pr, report.success, report.reason),
         "status": sol.solver.status,
         "costs": sol.costs,
-        "design": {"k": sol.stiffness, "k_mode": pr["stiffness"]["mode"]},
+        "design": {"k": sol.stiffness, "k_mode": pr["design"]["k_mode"]},
         "gait": {
             "step_length": metrics["step_length"],
             "step_time": metrics["step_time"],

@@ -17,6 +17,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from spacegaits_ocp.bodies import get_body
 from spacegaits_ocp.errors import InputError
 
 MODELS = ("biped", "quadruped_sagittal", "quadruped_coronal")
@@ -91,15 +92,20 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "torso_mass": Key(float, 10.0, "kg", "torso (m6)", lo=0.0),
         "leg_length": Key(float, 1.0, "m", "rest leg length l0", lo=0.0, lo_open=True),
         "torso_length": Key(float, 0.5, "m", "hip to torso mass L_T", lo=0.0),
-        "gravity": Key(float, 9.81, "m/s^2", "gravitational acceleration g", lo=0.0, lo_open=True),
         "friction": Key(float, 0.6, "-", "Coulomb friction coefficient mu", lo=0.0, lo_open=True),
     },
-    "stiffness": {
-        "mode": Key(str, "free", doc="leg spring stiffness k fixed or a decision variable",
-                    choices=("fixed", "free")),
-        "value": Key(float, 0.0, "N/m", "k when fixed; initial guess when free", lo=0.0),
-        "min": Key(float, 0.0, "N/m", "lower bound of k when free", lo=0.0),
-        "max": Key(float, 1.0e5, "N/m", "upper bound of k when free", lo=0.0),
+    "design": {
+        "k_mode": Key(str, "free", doc="leg spring stiffness k fixed or a decision variable",
+                      choices=("fixed", "free")),
+        "k": Key(float, 0.0, "N/m", "k when fixed; initial guess when free", lo=0.0),
+        "k_min": Key(float, 0.0, "N/m", "lower bound of k when free", lo=0.0),
+        "k_max": Key(float, 1.0e5, "N/m", "upper bound of k when free", lo=0.0),
+    },
+    "environment": {
+        "body": Key(str, "Earth", doc="celestial body whose surface gravity acts (spacegaits bodies; any case)"),
+        "gravity": Key(float, None, "m/s^2", "g overriding the body's", lo=0.0, lo_open=True, optional=True),
+        "slope": Key(float, 0.0, "deg", "ground inclination in the walking direction (uphill positive); "
+                     "the model's coordinates are measured from the ground normal", lo=-45.0, hi=45.0),
     },
     "gait": {
         "speed_min": Key(float, 0.80, "m/s", "lower end of the speed window L_s / T", lo=0.0,
@@ -172,6 +178,19 @@ SCHEMA: dict[str, dict[str, Key]] = {
 }
 
 
+#: Keys of earlier problem files and their names now (a file that uses an old name is refused
+#: with exit code 2, the message naming the new key).  Schema 2 gave the biped the
+#: quadruped's ``[design]`` and ``[environment]`` tables.
+RENAMED = {
+    "stiffness": "the [design] table (k_mode, k, k_min, k_max)",
+    "stiffness.mode": "design.k_mode",
+    "stiffness.value": "design.k",
+    "stiffness.min": "design.k_min",
+    "stiffness.max": "design.k_max",
+    "robot.gravity": "environment.gravity (or environment.body)",
+}
+
+
 @dataclass(frozen=True)
 class Problem:
     """A validated problem file.
@@ -200,6 +219,12 @@ class Problem:
     @property
     def cost(self) -> str:
         return self.values[""]["cost"]
+
+    @property
+    def gravity(self) -> float:
+        """g [m/s^2]: ``environment.gravity``, or the surface gravity of ``environment.body``."""
+        env = self.values["environment"]
+        return env["gravity"] if env["gravity"] is not None else get_body(env["body"]).g
 
     def digest(self) -> str:
         """SHA-1 of the values that differ from their keys' defaults: what a stored result was
@@ -259,9 +284,13 @@ def _read_tables(raw: dict, schema: dict[str, dict[str, Key]], source: str, defa
     tables = ", ".join(f"[{t}]" for t in schema if t)
     for key, val in raw.items():
         if isinstance(val, dict):
+            if key in RENAMED and key not in schema:
+                raise InputError(source, f"[{key}]", "table", f"renamed: use {RENAMED[key]}")
             if key not in schema or key == "":
                 raise InputError(source, f"[{key}]", "table", f"{tables_label}{tables}")
             for sub, v in val.items():
+                if f"{key}.{sub}" in RENAMED and sub not in schema[key]:
+                    raise InputError(source, f"{key}.{sub}", v, f"renamed: use {RENAMED[f'{key}.{sub}']}")
                 if sub not in schema[key]:
                     raise InputError(source, f"{key}.{sub}", v, "keys of [" + key + "]: " + ", ".join(schema[key]))
                 if v is None and schema[key][sub].optional:  # an unset / "free" value (with_changes)
@@ -305,11 +334,13 @@ def _pair(source, values, table, lo_key, hi_key, strict=False):
 def _check_consistency(source: str, values: dict) -> None:
     _pair(source, values, "gait", "speed_min", "speed_max", strict=True)
     _pair(source, values, "gait", "step_time_min", "step_time_max", strict=True)
-    _pair(source, values, "stiffness", "min", "max")
-    st = values["stiffness"]
-    if st["mode"] == "free" and not st["min"] <= st["value"] <= st["max"]:
-        raise InputError(source, "stiffness.value", st["value"],
-                         f"within [stiffness.min, stiffness.max] = [{st['min']:g}, {st['max']:g}]")
+    get_body(values["environment"]["body"], source=source, key="environment.body")
+    _pair(source, values, "design", "k_min", "k_max")
+    ds = values["design"]
+    if ds["k_mode"] == "free" and not ds["k_min"] <= ds["k"] <= ds["k_max"]:
+        raise InputError(source, "design.k", ds["k"],
+                         f"within [design.k_min, design.k_max] = [{ds['k_min']:g}, {ds['k_max']:g}] "
+                         "when design.k_mode = 'free'")
     if values["gait"]["leg_deflection_max"] >= values["robot"]["leg_length"]:
         raise InputError(source, "gait.leg_deflection_max", values["gait"]["leg_deflection_max"],
                          f"< robot.leg_length = {values['robot']['leg_length']:g} m")
@@ -515,8 +546,6 @@ def schema_for(model: str) -> dict[str, dict[str, Key]]:
 
 
 def _check_quadruped(source: str, values: dict, model: str) -> None:
-    from spacegaits_ocp.bodies import get_body
-
     get_body(values["environment"]["body"], source=source, key="environment.body")
     for var in ("k", "l0", "d"):
         _pair(source, values, "design", f"{var}_min", f"{var}_max")

@@ -96,7 +96,7 @@ def warm_start_cost(problem: Problem) -> str | None:
     ``solver.warm_start``: 'auto' (:data:`AUTO_WARM_START`), 'none', or a cost."""
     setting = problem["solver"]["warm_start"]
     if setting == "auto":
-        pre = AUTO_WARM_START.get((problem.cost, problem["stiffness"]["mode"] == "free"))
+        pre = AUTO_WARM_START.get((problem.cost, problem["design"]["k_mode"] == "free"))
     else:
         pre = None if setting == "none" else setting
     return None if pre == problem.cost else pre
@@ -384,7 +384,7 @@ def solve_problem(problem: Problem, starts: int | None = None, workers: int | No
                         "objective": res0.f, "role": "warm start"})
         warm = _solution(ocp0, res0)
         starts = 1
-    _log(progress, f"{problem.name}: {problem.cost}, k {problem['stiffness']['mode']}, "
+    _log(progress, f"{problem.name}: {problem.cost}, k {problem['design']['k_mode']}, "
          f"{starts} start(s) on {ladder[0] if ladder and warm is None else N0} intervals")
     if warm is None:
         ms, ocp, res = multistart_ladder(problem, model, starts, workers, seed, tally, history,

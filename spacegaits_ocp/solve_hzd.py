@@ -475,7 +475,7 @@ def solve_hzd_problem(problem: Problem, starts: int | None = None, seed: int | N
     if not w0s:
         raise ValueError("solve_hzd_problem: starts = 0 needs at least one guess")
     _log(progress, f"{problem.name}: HZD (M = {hzd.degree}, {ocp.n} quadrature intervals), {problem.cost}, "
-         f"k {problem['stiffness']['mode']}, {len(w0s)} start(s)")
+         f"k {problem['design']['k_mode']}, {len(w0s)} start(s)")
     results = []
     for i, (w0, name) in enumerate(zip(w0s, solver_names)):
         r = ocp.nlp.solve(w0, solver=name)

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from spacegaits_ocp.errors import InputError
-from spacegaits_ocp.problem import Problem
+from spacegaits_ocp.problem import RENAMED, Problem
 
 EXECUTORS = ("local", "dask")
 
@@ -98,6 +98,8 @@ def _lookup(problem: Problem, key: str, source: str):
     table, _, sub = key.rpartition(".")
     values = problem.values
     if table not in values or sub not in values[table]:
+        if key in RENAMED:
+            raise InputError(source, "--set", key, f"renamed: use {RENAMED[key]}")
         known = [f"{t}.{k}" if t else k for t, keys in values.items() for k in keys if k != "name"]
         raise InputError(source, "--set", key, "a key of the problem file: " + ", ".join(known))
     return values[table][sub]

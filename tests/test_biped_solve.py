@@ -60,7 +60,7 @@ def test_warm_start_cost_follows_the_file(cost, mode, setting, expected):
     from spacegaits_ocp.solve import warm_start_cost
 
     prob = load(PROBLEM_DIR / "biped_J1_k0.toml").with_changes(
-        {"cost": cost, "stiffness.mode": mode, "solver.warm_start": setting})
+        {"cost": cost, "design.k_mode": mode, "solver.warm_start": setting})
     assert warm_start_cost(prob) == expected
 
 

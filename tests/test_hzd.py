@@ -162,8 +162,8 @@ def test_shipped_hzd_problem_solves_stably(name):
     assert rep.checks.checks["closed_loop_reintegration"].value < 1e-6
     g = rep.problem["gait"]
     assert g["speed_min"] - 1e-6 <= sol.speed <= g["speed_max"] + 1e-6
-    if rep.problem["stiffness"]["mode"] == "fixed":
-        assert sol.stiffness == rep.problem["stiffness"]["value"]
+    if rep.problem["design"]["k_mode"] == "fixed":
+        assert sol.stiffness == rep.problem["design"]["k"]
 
 
 def test_k_free_never_costlier_than_k_zero():

@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from spacegaits_ocp import cli
@@ -47,11 +48,17 @@ def assert_one_line_error(code, err, path, key, value_text, allowed_text, out):
     ("model = \"hexapod\"\n", "model", "'hexapod'", "one of 'biped'"),
     ("[transcription]\ndegree = 7\n", "transcription.degree", "7", "an integer >= 1 and <= 5"),
     ("[transcription]\nscheme = \"gauss\"\n", "transcription.scheme", "'gauss'", "one of 'radau', 'legendre'"),
-    ("[stiffness]\nmin = 5000.0\nmax = 100.0\nvalue = 200.0\n", "stiffness.min", "5000.0", "reversed bounds"),
+    ("[design]\nk_min = 5000.0\nk_max = 100.0\nk = 200.0\n", "design.k_min", "5000.0", "reversed bounds"),
     ("[solver]\nstarts = true\n", "solver.starts", "True", "an integer"),
     ("[transcription]\nintervals = 10\npresolve = 10\n", "transcription.presolve", "10",
      "fewer than transcription.intervals = 10"),
     ("[wheels]\ncount = 4\n", "[wheels]", "'table'", "tables [robot]"),
+    # keys of schema 1 name their new place
+    ("[stiffness]\nmode = \"fixed\"\n", "[stiffness]", "'table'", "renamed: use the [design] table"),
+    ("[robot]\ngravity = 1.62\n", "robot.gravity", "1.62", "renamed: use environment.gravity"),
+    ("[environment]\nbody = \"Vulcan\"\n", "environment.body", "'Vulcan'", "one of Earth"),
+    ("[environment]\nslope = 60.0\n", "environment.slope", "60.0", "<= 45 [deg]"),
+    ("[design]\nk_mode = \"free\"\nk = 200.0\nk_min = 500.0\n", "design.k", "200.0", "within [design.k_min"),
 ])
 def test_bad_problem_file_exits_2_with_a_clear_message(tmp_path, capsys, text, key, value_text, allowed_text):
     path = write(tmp_path, text)
@@ -88,10 +95,10 @@ def test_shipped_problem_files_are_valid(path):
 def test_defaults_and_changes_validate():
     prob = from_dict({})
     assert prob.cost == "J1" and prob["gait"]["speed_min"] == 0.80
-    changed = prob.with_changes({"cost": "J2", "stiffness.mode": "fixed"})
-    assert changed.cost == "J2" and changed["stiffness"]["mode"] == "fixed"
+    changed = prob.with_changes({"cost": "J2", "design.k_mode": "fixed"})
+    assert changed.cost == "J2" and changed["design"]["k_mode"] == "fixed"
     with pytest.raises(InputError):
-        prob.with_changes({"robot.gravity": -1.0})
+        prob.with_changes({"environment.gravity": -1.0})
 
 
 def test_schema_table_documents_every_key():
@@ -171,3 +178,14 @@ def test_quadruped_with_changes_keeps_free_values():
     changed = prob.with_changes({"environment.body": "Mars", "design.k_mode": "fixed"}, name="mars_k_fixed")
     assert changed["gait"]["speed"] is None and changed["gait"]["apex_height"] is None
     assert changed["environment"]["body"] == "Mars" and changed.name == "mars_k_fixed"
+
+
+def test_biped_gravity_and_slope_come_from_the_environment():
+    from spacegaits_ocp.bodies import get_body
+    from spacegaits_ocp.transcription.biped_gait import robot_parameters
+
+    moon = from_dict({"environment": {"body": "moon", "slope": 10.0}})
+    par = robot_parameters(moon)
+    assert par.gravity == get_body("Moon").g and par.slope == pytest.approx(np.radians(10.0))
+    assert robot_parameters(from_dict({"environment": {"body": "Moon", "gravity": 2.0}})).gravity == 2.0
+    assert robot_parameters(from_dict({})).gravity == 9.81 and robot_parameters(from_dict({})).slope == 0.0

@@ -35,7 +35,7 @@ def _sweep_rows():
         for cost, J in (("J1", {0.0: 100.0, 1000.0: 10.0, 2000.0: 2.0, 3000.0: 4.0}[k]),
                         ("J2", {0.0: 0.05, 1000.0: 0.045, 2000.0: 0.04, 3000.0: 0.001}[k])):
             failed = cost == "J2" and k == 3000.0  # the lowest J2, but it failed its checks
-            rows.append({"case": i, "stiffness.value": k, "cost": cost, "success": not failed,
+            rows.append({"case": i, "design.k": k, "cost": cost, "success": not failed,
                          "status": "Solve_Succeeded", "reason": "failed checks: reintegration" if failed else "",
                          "J1": J if cost == "J1" else 50.0, "J2": J if cost == "J2" else 0.1, "J3": 1.0})
             i += 1
@@ -55,7 +55,7 @@ def test_sweep_csv_is_read_back_with_types(tmp_path):
     write_csv(rows, tmp_path / "sweep.csv")  # the sweep's own writer
     back = study.read_rows(tmp_path / "sweep.csv")
     assert len(back) == len(rows)
-    assert back[0]["stiffness.value"] == 0.0 and back[0]["success"] is True and back[0]["reason"] is None
+    assert back[0]["design.k"] == 0.0 and back[0]["success"] is True and back[0]["reason"] is None
     assert back[-1]["success"] is False and back[-1]["J2"] == pytest.approx(0.001)
 
 
@@ -94,9 +94,9 @@ def test_fig2_findings_state_whether_the_joint_k_is_in_the_least_cost_region():
 
 
 def test_fig2_keeps_the_lower_optimum_of_two_sources():
-    rows = _sweep_rows() + [{"cost": "J1", "stiffness.value": 1000.0, "success": True, "J1": 5.0,
+    rows = _sweep_rows() + [{"cost": "J1", "design.k": 1000.0, "success": True, "J1": 5.0,
                              "J2": 1.0, "J3": 1.0, "source": "continuation"},
-                            {"cost": "J1", "stiffness.value": 2000.0, "success": True, "J1": 3.0,
+                            {"cost": "J1", "design.k": 2000.0, "success": True, "J1": 3.0,
                              "J2": 1.0, "J3": 1.0, "source": "continuation"}]
     (j1,) = study.fig2_curves(rows, _optima(), costs=("J1",))
     assert j1.J[1] == 5.0 and j1.source[1] == "continuation"
@@ -105,7 +105,7 @@ def test_fig2_keeps_the_lower_optimum_of_two_sources():
 
 
 def test_fig2_without_a_successful_k0_case_is_an_error():
-    rows = [r for r in _sweep_rows() if r["stiffness.value"] > 0]
+    rows = [r for r in _sweep_rows() if r["design.k"] > 0]
     with pytest.raises(ValueError, match="k = 0"):
         study.fig2_curves(rows, {}, costs=("J1",))
 
@@ -202,7 +202,7 @@ def test_pose_keys_default_off_and_are_validated():
     with pytest.raises(InputError, match="gait.pose_angle"):
         from_dict({"gait": {"pose_angle": 2.0}})
     shipped = load(PROBLEM_DIR / "study_pose_J1_kfree.toml")
-    assert shipped["gait"]["fixed_pose"] is True and shipped["stiffness"]["mode"] == "free"
+    assert shipped["gait"]["fixed_pose"] is True and shipped["design"]["k_mode"] == "free"
     np.testing.assert_allclose(fixed_pose(0.3), [0.3, -0.3, 0.0, 0.0, 0.3])
 
 
@@ -251,9 +251,9 @@ def test_fig2_chain_solves_each_k_once_from_its_neighbour(tmp_path, monkeypatch)
     monkeypatch.chdir(ROOT)
     monkeypatch.setattr(study, "FIG2_ANCHOR_STARTS", 1)
     rows = study.fig2_chain("J1", str(tmp_path), 1900.0, grid=(0.0, 2000.0, 4000.0), changes=COARSE)
-    assert [r["stiffness.value"] for r in rows] == [2000.0, 4000.0, 0.0]
+    assert [r["design.k"] for r in rows] == [2000.0, 4000.0, 0.0]
     for r in rows[1:]:
-        info = json.loads((tmp_path / "fig2_cases" / "J1" / f"k={r['stiffness.value']:g}" / "study_case.json").read_text())
+        info = json.loads((tmp_path / "fig2_cases" / "J1" / f"k={r['design.k']:g}" / "study_case.json").read_text())
         assert info["also_from"] == 1
     assert all(r["source"] == "continuation" for r in rows)
 
@@ -281,7 +281,7 @@ def test_fig2_hzd_chain_continues_from_neighbours_and_reads_back(tmp_path, monke
     grid = (0.0, 4000.0, 8000.0)
     out = study.fig2_hzd_chain("J1", str(tmp_path), grid=grid, changes=COARSE_HZD)
     rows = out["rows"]
-    assert [(r["source"], r["stiffness.value"]) for r in rows] == \
+    assert [(r["source"], r["design.k"]) for r in rows] == \
         [("cold start", k) for k in grid] + [("continuation", k) for k in grid]
     root = tmp_path / "fig2_hzd_cases" / "J1"
     joint_k = out["joint"]["design"]["k"]
@@ -310,7 +310,7 @@ def test_fig2_hzd_chain_continues_from_neighbours_and_reads_back(tmp_path, monke
 
 
 def test_fig2_hzd_markdown_states_the_findings_and_table2_beside_the_seed():
-    rows = [{"cost": "J1", "stiffness.value": k, "success": True, "J1": J, "J2": 1.0, "J3": 1.0, "source": src}
+    rows = [{"cost": "J1", "design.k": k, "success": True, "J1": J, "J2": 1.0, "J3": 1.0, "source": src}
             for k, J in ((0.0, 250.0), (5000.0, 45.0), (10000.0, 43.0)) for src in ("cold start", "continuation")]
     optima = {("J1", "free"): study.Optimum("J1", "free", True, {"J1": 42.8, "J2": 1, "J3": 1}, 8700.0)}
     curves = study.fig2_curves(rows, optima, costs=("J1",), optima_source="biped_hzd_<cost>_kfree")

@@ -19,7 +19,7 @@ def run(args) -> int:
     files = sorted(Path(args.dir).glob("*.toml"))
     for path in files:
         prob = problem_file.load(path)
-        k_mode = prob["stiffness"]["mode"] if "stiffness" in prob.values else prob["design"]["k_mode"]
+        k_mode = prob["design"]["k_mode"]
         print(f"{path!s:42s} model={prob.model:8s} cost={prob.cost}  k={k_mode:5s}  "
               f"{prob['']['description']}")
     if not files:

@@ -5,8 +5,9 @@ stance leg (m_leg), hip (m_hip), swing-leg mass at the midpoint of the swing
 leg (m_leg), swing foot (m_foot), torso mass at ``torso_length`` from the hip
 (m_torso).  Prismatic legs with springs ``k`` in parallel to the leg motors.
 
-Coordinates (stance foot pinned at the origin, x forward, y up, angles from the
-vertical, clockwise positive):
+Coordinates (stance foot pinned at the origin, x forward along the ground, y along
+its upward normal, angles from that normal, clockwise positive; on level ground x
+is horizontal and y vertical):
 
 =====  ===============================================================
 q1     theta - phi_T, stance-leg angle relative to the torso [rad]
@@ -22,7 +23,9 @@ B = [I4; 0].  Equations of motion ``D(q) qdd + C(q, qd) qd + G(q) = B u - K q``,
 K = diag(0, 0, k, k, 0).
 
 The parameter vector ``p`` (see :data:`PARAM_NAMES`) holds every physical
-constant and the stiffness k, so that k can be a decision variable.
+constant and the stiffness k, so that k can be a decision variable.  On a slope
+phi (uphill positive) gravity acts along -(sin phi, cos phi) in these ground
+coordinates: V_g = sum m_i g (x_i sin phi + y_i cos phi).
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ PARAM_NAMES = (
     "leg_length",
     "torso_length",
     "gravity",
+    "slope",
     "stiffness",
 )
 STATE_NAMES = tuple(f"q{i}" for i in range(1, 6)) + tuple(f"dq{i}" for i in range(1, 6))
@@ -83,6 +87,8 @@ class BipedParameters:
         g [m/s^2].
     friction : float
         Coulomb friction coefficient mu at the feet [-].
+    slope : float
+        Ground inclination phi in the walking direction, uphill positive [rad].
     """
 
     foot_mass: float = 1.0
@@ -93,6 +99,7 @@ class BipedParameters:
     torso_length: float = 0.5
     gravity: float = 9.81
     friction: float = 0.6
+    slope: float = 0.0
 
     #: Units of each field, for documentation and summary.json.
     UNITS: ClassVar[dict[str, str]] = {
@@ -104,6 +111,7 @@ class BipedParameters:
         "torso_length": "m",
         "gravity": "m/s^2",
         "friction": "-",
+        "slope": "rad",
     }
 
     @property
@@ -196,15 +204,16 @@ def _points(q, par, base=(0, 0)):
     ]
 
 
-def _lagrangian_terms(points, q, dq, g):
-    """Mass matrix D, velocity terms C qd and gravity vector G for coordinates q."""
+def _lagrangian_terms(points, q, dq, g, up):
+    """Mass matrix D, velocity terms C qd and gravity vector G for coordinates q; gravity g
+    [m/s^2] acts along ``-up`` (2,), the unit vertical in the model's coordinates."""
     n = q.shape[0]
     D = ca.SX.zeros(n, n)
     V = 0
     for _, m, r in points:
         J = ca.jacobian(r, q)
         D += m * (J.T @ J)
-        V += m * g * r[1]
+        V += m * g * (up[0] * r[0] + up[1] * r[1])
     T = 0.5 * dq.T @ D @ dq
     Cdq = ca.jacobian(D @ dq, q) @ dq - ca.gradient(T, q)
     G = ca.gradient(V, q)
@@ -221,11 +230,13 @@ def build_biped() -> BipedModel:
     par = _unpack(p)
     g = par["gravity"]
     k = par["stiffness"]
+    # the vertical in ground coordinates on a slope phi (uphill positive): (sin phi, cos phi)
+    up = ca.vertcat(ca.sin(par["slope"]), ca.cos(par["slope"]))
     x = ca.vertcat(q, dq)
     xdot = ca.vertcat(ca.SX.sym("xdot_q", 5), ddq)
 
     pts = _points(q, par)
-    D, Cdq, G, T, Vg = _lagrangian_terms(pts, q, dq, g)
+    D, Cdq, G, T, Vg = _lagrangian_terms(pts, q, dq, g, up)
     Bu = ca.vertcat(u, 0)
     Kq = ca.vertcat(0, 0, k * q[2], k * q[3], 0)
     Vs = 0.5 * k * (q[2] ** 2 + q[3] ** 2)
@@ -250,7 +261,7 @@ def build_biped() -> BipedModel:
     com = sum(m * r for _, m, r in pts) / M
     vel = {name: ca.jacobian(r, q) @ dq for name, _, r in pts}
     acc = {name: ca.jacobian(vel[name], q) @ dq + ca.jacobian(r, q) @ ddq for name, _, r in pts}
-    grf = sum(m * (acc[name] + ca.vertcat(0, g)) for name, m, _ in pts)
+    grf = sum(m * (acc[name] + g * up) for name, m, _ in pts)
     com_vel = sum(m * vel[name] for name, m, _ in pts) / M
     spring = ca.vertcat(-k * q[2], -k * q[3])
     leg_force = ca.vertcat(u[2], u[3]) + spring

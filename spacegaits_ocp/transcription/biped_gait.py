@@ -27,6 +27,7 @@ replaces the touchdown-height equation (the pose implies it).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
@@ -56,16 +57,17 @@ def fixed_pose(angle: float) -> np.ndarray:
 
 
 def robot_parameters(problem: Problem) -> BipedParameters:
-    """The robot table of a problem file as :class:`BipedParameters`."""
-    return BipedParameters(**problem["robot"])
+    """The ``[robot]`` and ``[environment]`` tables of a problem file as :class:`BipedParameters`."""
+    return BipedParameters(**problem["robot"], gravity=problem.gravity,
+                           slope=math.radians(problem["environment"]["slope"]))
 
 
-def random_stiffness(rng: np.random.Generator, stiffness: dict) -> float:
-    """A multistart's stiffness guess [N/m]: log-uniform in [max(min, 100), max(max, 100)] when
-    ``stiffness["mode"]`` is free (one draw of ``rng``), else the fixed ``stiffness["value"]``."""
-    if stiffness["mode"] != "free":
-        return stiffness["value"]
-    lo, hi = max(stiffness["min"], 100.0), max(stiffness["max"], 100.0)
+def random_stiffness(rng: np.random.Generator, design: dict) -> float:
+    """A multistart's stiffness guess [N/m]: log-uniform in [max(k_min, 100), max(k_max, 100)] when
+    ``design["k_mode"]`` is free (one draw of ``rng``), else the fixed ``design["k"]``."""
+    if design["k_mode"] != "free":
+        return design["k"]
+    lo, hi = max(design["k_min"], 100.0), max(design["k_max"], 100.0)
     return float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if hi > lo else lo
 
 
@@ -118,21 +120,21 @@ class BipedGaitOCP:
         tr = problem["transcription"]
         self.scheme = CollocationScheme.make(tr["scheme"], tr["degree"])
         self.fractions = np.asarray(fractions, dtype=float)
-        self.k_free = problem["stiffness"]["mode"] == "free"
+        self.k_free = problem["design"]["k_mode"] == "free"
         self.nlp = NLP()
         self._build()
 
     # ------------------------------------------------------------------ build
     def _build(self) -> None:
         pr, nlp, par = self.problem, self.nlp, self.params
-        gait, act, st = pr["gait"], pr["actuators"], pr["stiffness"]
+        gait, act, ds = pr["gait"], pr["actuators"], pr["design"]
         mu = par.friction
         weight = par.total_mass * par.gravity
         T = nlp.variable("T", 1, gait["step_time_min"], gait["step_time_max"], 0.6)
         if self.k_free:
-            k = nlp.variable("k", 1, st["min"], st["max"], st["value"], scale=max(1e3, 0.1 * st["max"]))
+            k = nlp.variable("k", 1, ds["k_min"], ds["k_max"], ds["k"], scale=max(1e3, 0.1 * ds["k_max"]))
         else:
-            k = ca.MX(st["value"])
+            k = ca.MX(ds["k"])
         p = ca.vertcat(ca.DM(par.vector(0.0)[:-1]), k)
         self.T_sym, self.k_sym, self.p_sym = T, k, p
         # The robot's constants are folded into the interval Function; k stays an input
@@ -217,22 +219,22 @@ class BipedGaitOCP:
         return {"J1": float(vals[0]), "J2": float(vals[1]), "J3": float(vals[2])}
 
     def stiffness(self, res: NLPResult) -> float:
-        return float(res.block("k")[0, 0]) if self.k_free else float(self.problem["stiffness"]["value"])
+        return float(res.block("k")[0, 0]) if self.k_free else float(self.problem["design"]["k"])
 
     # ------------------------------------------------------- initial guesses
     def default_shape(self) -> GuessShape:
         g = self.problem["gait"]
-        st = self.problem["stiffness"]
+        ds = self.problem["design"]
         T = float(np.clip(self._pose_step_time(0.5 * (g["speed_min"] + g["speed_max"])) or 0.45,
                           g["step_time_min"], g["step_time_max"]))
         return GuessShape(step_time=T, speed=0.5 * (g["speed_min"] + g["speed_max"]),
-                          stiffness=st["value"])
+                          stiffness=ds["k"])
 
     def random_shape(self, rng: np.random.Generator) -> GuessShape:
         g = self.problem["gait"]
-        st = self.problem["stiffness"]
+        ds = self.problem["design"]
         T = float(np.clip(rng.uniform(0.4, 1.2), g["step_time_min"], g["step_time_max"]))
-        k = random_stiffness(rng, st)
+        k = random_stiffness(rng, ds)
         shape = GuessShape(
             step_time=T,
             speed=float(rng.uniform(g["speed_min"], g["speed_max"])),
@@ -353,7 +355,7 @@ class BipedGaitOCP:
         T = sol.step_time
         times = self.grid.times(T)
         mids = 0.5 * (times["mesh"][:-1] + times["mesh"][1:])
-        st = self.problem["stiffness"]
-        k = float(np.clip(sol.stiffness, st["min"], st["max"])) if self.k_free else st["value"]
+        ds = self.problem["design"]
+        k = float(np.clip(sol.stiffness, ds["k_min"], ds["k_max"])) if self.k_free else ds["k"]
         return self._vector(T, k, sol.sample_states(times["mesh"]), sol.sample_states(times["collocation"]),
                             sol.sample_inputs(mids), sol.impulse, sol.dqe_plus)

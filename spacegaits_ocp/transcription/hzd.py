@@ -89,7 +89,7 @@ from spacegaits_ocp.models.biped_hzd import (
 )
 from spacegaits_ocp.models.phase import Phase
 from spacegaits_ocp.problem import Problem
-from spacegaits_ocp.transcription.biped_gait import GuessShape, random_stiffness
+from spacegaits_ocp.transcription.biped_gait import GuessShape, random_stiffness, robot_parameters
 from spacegaits_ocp.transcription.kernels import compiled_kernel
 from spacegaits_ocp.transcription.nlp import NLP, NLPResult
 
@@ -284,7 +284,7 @@ class BipedHZDOCP:
         self.problem = problem
         self.model = model
         self.hzd = hzd
-        self.params = BipedParameters(**problem["robot"])
+        self.params = robot_parameters(problem)
         if compile is None:
             compile = problem["solver"]["compile"] == "auto"
         if kernels is None or kernels.requested != compile or kernels.key != kernel_key(hzd, self.params):
@@ -297,7 +297,7 @@ class BipedHZDOCP:
         self.M = hzd.degree
         self.n = problem["transcription"]["intervals"]
         self.s, self.S = chebyshev_lobatto(self.n)
-        self.k_free = problem["stiffness"]["mode"] == "free"
+        self.k_free = problem["design"]["k_mode"] == "free"
         self.nlp = NLP()
         #: Names of the IPOPT solvers built on :attr:`nlp` (by :func:`~spacegaits_ocp.solve_hzd.solve_hzd_problem`).
         self.solvers: set[str] = set()
@@ -306,7 +306,7 @@ class BipedHZDOCP:
     # ------------------------------------------------------------------ build
     def _build(self) -> None:
         pr, nlp, par = self.problem, self.nlp, self.params
-        gait, act, st = pr["gait"], pr["actuators"], pr["stiffness"]
+        gait, act, ds = pr["gait"], pr["actuators"], pr["design"]
         n, M = self.n, self.M
         mu = par.friction
         weight = par.total_mass * par.gravity
@@ -316,8 +316,8 @@ class BipedHZDOCP:
         th_m = nlp.variable("theta_minus", 1, DELTA_MIN / 2, np.pi / 2, 0.3)
         # k is a variable also when fixed (by its bounds; IPOPT then treats it as a parameter), so
         # that one NLP serves every fixed stiffness (:meth:`retarget`).
-        k_lb, k_ub = (st["min"], st["max"]) if self.k_free else (st["value"], st["value"])
-        k = nlp.variable("k", 1, k_lb, k_ub, st["value"], scale=max(1e3, 0.1 * st["max"]))
+        k_lb, k_ub = (ds["k_min"], ds["k_max"]) if self.k_free else (ds["k"], ds["k"])
+        k = nlp.variable("k", 1, k_lb, k_ub, ds["k"], scale=max(1e3, 0.1 * ds["k_max"]))
         lb_a = np.tile(np.array([-np.pi, -np.pi, -defl, -defl])[:, None], (1, M - 1))
         a_free = nlp.variable("bezier.free", (NB, M - 1), lb_a, -lb_a)
         thd = nlp.variable("zd.theta_dot", n + 1, THETA_DOT_MIN, np.inf, 1.0)
@@ -449,20 +449,20 @@ class BipedHZDOCP:
 
     def stiffness(self, res: NLPResult) -> float:
         """k of a result [N/m] (the problem's value itself when fixed)."""
-        return float(res.block("k")[0, 0]) if self.k_free else float(self.problem["stiffness"]["value"])
+        return float(res.block("k")[0, 0]) if self.k_free else float(self.problem["design"]["k"])
 
     def retarget(self, problem: Problem) -> bool:
         """Make this NLP the one of ``problem`` when the two differ only in a fixed stiffness
-        (``stiffness.value``), the name and the description: the bounds of ``k`` move, the NLP
+        (``design.k``), the name and the description: the bounds of ``k`` move, the NLP
         and its solvers stay.  Returns False (and changes nothing) otherwise."""
         def rest(pr):
             v = {t: dict(kv) for t, kv in pr.values.items()}
-            v[""].pop("name", None), v[""].pop("description", None), v["stiffness"].pop("value")
+            v[""].pop("name", None), v[""].pop("description", None), v["design"].pop("k")
             return v
 
-        if self.k_free or problem["stiffness"]["mode"] != "fixed" or rest(problem) != rest(self.problem):
+        if self.k_free or problem["design"]["k_mode"] != "fixed" or rest(problem) != rest(self.problem):
             return False
-        k = float(problem["stiffness"]["value"])
+        k = float(problem["design"]["k"])
         self.nlp.set_bounds("k", k, k)
         self.nlp.set_initial("k", k)
         self.problem = problem
@@ -470,14 +470,14 @@ class BipedHZDOCP:
 
     # ------------------------------------------------------- initial guesses
     def default_shape(self) -> GuessShape:
-        g, st = self.problem["gait"], self.problem["stiffness"]
+        g, ds = self.problem["gait"], self.problem["design"]
         T = float(np.clip(0.45, g["step_time_min"], g["step_time_max"]))
-        return GuessShape(step_time=T, speed=0.5 * (g["speed_min"] + g["speed_max"]), stiffness=st["value"])
+        return GuessShape(step_time=T, speed=0.5 * (g["speed_min"] + g["speed_max"]), stiffness=ds["k"])
 
     def random_shape(self, rng: np.random.Generator) -> GuessShape:
-        g, st = self.problem["gait"], self.problem["stiffness"]
+        g, ds = self.problem["gait"], self.problem["design"]
         T = float(np.clip(rng.uniform(0.4, 1.0), g["step_time_min"], g["step_time_max"]))
-        k = random_stiffness(rng, st)
+        k = random_stiffness(rng, ds)
         return GuessShape(step_time=T, speed=float(rng.uniform(g["speed_min"], g["speed_max"])), stiffness=k,
                         swing_retraction=float(rng.uniform(0.01, 0.12)),
                         stance_compression=float(rng.uniform(0.0, 0.06)),
@@ -512,10 +512,10 @@ class BipedHZDOCP:
         return self._vector(float(theta[-1]), stiffness, a[:, 2:], thd, np.zeros(self.n + 1))
 
     def _vector(self, theta_minus, k, a_free, theta_dot, theta_ddot) -> np.ndarray:
-        st = self.problem["stiffness"]
+        ds = self.problem["design"]
         vals = {"theta_minus": theta_minus, "bezier.free": a_free,
                 "zd.theta_dot": np.maximum(theta_dot, 2 * THETA_DOT_MIN), "zd.theta_ddot": theta_ddot}
-        vals["k"] = float(np.clip(k, st["min"], st["max"])) if self.k_free else float(st["value"])
+        vals["k"] = float(np.clip(k, ds["k_min"], ds["k_max"])) if self.k_free else float(ds["k"])
         return self.complete(self.nlp.vector(vals))
 
     def vector_from_blocks(self, blocks: dict) -> np.ndarray:
@@ -525,9 +525,9 @@ class BipedHZDOCP:
         their initial values; the lifted J2 blocks are completed (:meth:`complete`) when missing."""
         vals = {name: np.asarray(v, float) for name, v in blocks.items()
                 if name in self.nlp.blocks and np.size(v) == self.nlp.blocks[name].size}
-        st = self.problem["stiffness"]
-        vals["k"] = float(np.clip(np.ravel(vals.get("k", st["value"]))[0], st["min"], st["max"])) \
-            if self.k_free else float(st["value"])
+        ds = self.problem["design"]
+        vals["k"] = float(np.clip(np.ravel(vals.get("k", ds["k"]))[0], ds["k_min"], ds["k_max"])) \
+            if self.k_free else float(ds["k"])
         w = self.nlp.vector(vals)
         missing = [name for name in self.nlp.blocks if name not in vals]
         return self.complete(w) if missing else w
