@@ -18,9 +18,8 @@ from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from spacegaits_ocp.models.biped import build_biped
 from spacegaits_ocp.problem import load
-from spacegaits_ocp.solve import solve_problem
+from spacegaits_ocp.solve import solve
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -32,7 +31,6 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     files = args.problems or sorted(
         p for p in (ROOT / "problems").glob("biped_*.toml") if load(p)["transcription"]["method"] == "collocation")
-    model = build_biped()
     print(f"{'problem':22s} {'ok':>3s} {'build s':>8s} {'iters':>6s} {'IPOPT s':>8s} {'f-eval %':>9s} "
           f"{'meshes':>14s} {'total s':>8s} {'CPU s':>6s}  cost")
     for path in files:
@@ -40,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.presolve is not None:
             prob = prob.with_changes({"transcription.presolve": args.presolve})
         t0, c0 = time.perf_counter(), time.process_time()
-        rep = solve_problem(prob, starts=1, model=model, progress=None)
+        rep = solve(prob, starts=1, progress=None)
         total, cpu = time.perf_counter() - t0, time.process_time() - c0
         s = rep.solution.solver
         share = 100 * s.time_function_eval / s.wall_time if s.wall_time else 0.0

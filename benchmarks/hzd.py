@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/hzd.py [--compile auto|never] [PROBLEM.toml ...]`` (from the
 repository root).  Prints, per problem, the whole solve of one start
-(:func:`spacegaits_ocp.solve_hzd.solve_hzd_problem` with ``starts=1``, the analytic guess:
+(:func:`spacegaits_ocp.solve.solve` with ``starts=1``, the analytic guess:
 NLP build, IPOPT, extraction and checks) in wall and CPU time (``time.process_time``, less
 distorted by other processes), split into the build (kernels and NLP, IPOPT's solver object),
 IPOPT (iterations, wall time, function-evaluation share) and the extraction and checks; then
@@ -24,10 +24,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
 
-from spacegaits_ocp.models.biped import build_biped
-from spacegaits_ocp.models.biped_hzd import build_biped_hzd
 from spacegaits_ocp.problem import load
-from spacegaits_ocp.solve_hzd import check_functions, solve_hzd_problem
+from spacegaits_ocp.solve import backend_named, solve
+from spacegaits_ocp.solve.hzd_solution import check_functions
 from spacegaits_ocp.transcription.biped_gait import robot_parameters
 from spacegaits_ocp.transcription.hzd import hzd_kernels
 
@@ -41,16 +40,15 @@ def main(argv: list[str]) -> int:
     args = ap.parse_args(argv)
     files = [Path(a) for a in args.problems] or sorted((ROOT / "problems").glob("biped_hzd_*.toml"))
     t0, c0 = time.perf_counter(), time.process_time()
-    model = build_biped()
-    hzd = {}
+    backend = backend_named("biped-hzd")
+    model = backend.model
     print(f"models built in {time.perf_counter() - t0:.2f} s wall, {time.process_time() - c0:.2f} s CPU")
     if args.compile == "auto":
         prob = load(files[0])
         M = prob["transcription"]["bezier_degree"]
-        hzd[M] = build_biped_hzd(model, M)
         t0, c0 = time.perf_counter(), time.process_time()
-        k = hzd_kernels(model, hzd[M], robot_parameters(prob), compile=True)
-        fns = check_functions(model, hzd[M], compile=True)
+        k = hzd_kernels(model, backend.hzd_model(M), robot_parameters(prob), compile=True)
+        fns = check_functions(model, backend.hzd_model(M), compile=True)
         print(f"kernels: compiled = {k.compiled} (check functions {fns.compiled}), NLP kernels' code generation "
               f"and gcc {k.seconds:.1f} s (0: cached); all {time.perf_counter() - t0:.2f} s wall, "
               f"{time.process_time() - c0:.2f} s CPU (gcc runs in a subprocess)")
@@ -58,10 +56,8 @@ def main(argv: list[str]) -> int:
           f"{'IPOPT s':>7s} {'f-eval %':>8s} {'checks s':>8s}  result")
     for path in files:
         prob = load(path).with_changes({"solver.compile": args.compile})
-        M = prob["transcription"]["bezier_degree"]
-        hzd.setdefault(M, build_biped_hzd(model, M))
         t0, c0 = time.perf_counter(), time.process_time()
-        rep = solve_hzd_problem(prob, starts=1, model=model, hzd=hzd[M])
+        rep = solve(prob, starts=1, progress=None)
         total, cpu = time.perf_counter() - t0, time.process_time() - c0
         info, sol = rep.solution.solver, rep.solution
         share = 100 * info.time_function_eval / info.wall_time if info.wall_time else 0.0

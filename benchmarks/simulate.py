@@ -30,7 +30,7 @@ from spacegaits_ocp.simulate.quadruped_reference import (
 
 def main(argv: list[str]) -> int:
     if argv:
-        from spacegaits_ocp.solve_quadruped import load_result
+        from spacegaits_ocp.records.quadruped import load_result
 
         ref = reference_from_record(load_result(argv[0]))
         what = argv[0]

@@ -2,7 +2,7 @@
 
 Every optimum is also evaluated on the other costs.  Cases are solved in an
 order that lets a case start from the optimum of the cost its ``solver.warm_start``
-names (:data:`spacegaits_ocp.solve.AUTO_WARM_START`: J2 from J3 at k = 0, J2 and J3
+names (:data:`spacegaits_ocp.solve.backends.biped.AUTO_WARM_START`: J2 from J3 at k = 0, J2 and J3
 from J1 with k free) at the same stiffness; the other finished optima of that
 stiffness (and for k free the same cost's k = 0 optimum) are further starts.  Each
 case's results are written as soon as it is solved (a long comparison never loses
@@ -16,9 +16,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from spacegaits_ocp.analysis.sequential import SequentialStiffness, sequential_stiffness
-from spacegaits_ocp.models.biped import build_biped
 from spacegaits_ocp.problem import Problem
-from spacegaits_ocp.solve import SolveReport, solve_problem, warm_start_cost
+from spacegaits_ocp.records.biped import write_results
+from spacegaits_ocp.solve import SolveResult, solve
+from spacegaits_ocp.solve.backends.biped import warm_start_cost
 
 #: Seed 000, Table II and its text (HZD, Bezier degree 4, fmincon): the anchors.
 SEED_TABLE_II = {
@@ -52,7 +53,7 @@ class Case:
 
     cost: str
     stiffness: str
-    report: SolveReport
+    report: SolveResult
     summary: dict
     sequential: SequentialStiffness | None = None
 
@@ -103,9 +104,9 @@ def case_problem(base: Problem, cost: str, stiffness: str) -> Problem:
 
 
 def case_starts(prob: Problem, cost: str, stiffness: str, done: dict) -> tuple:
-    """(warm, also_from) of :func:`~spacegaits_ocp.solve.solve_problem` for one case, from the
+    """(warm, also_from) of :func:`~spacegaits_ocp.solve.solve` for one case, from the
     finished cases ``done`` ({(cost, stiffness): Case}): ``warm`` is the optimum of the cost
-    that ``solver.warm_start`` names, at this stiffness (None when not done: solve_problem then
+    that ``solver.warm_start`` names, at this stiffness (None when not done: the solve then
     solves it itself); ``also_from`` the other finished optima at this stiffness (the
     constraints are the same) and, for k free, this cost's k = 0 optimum (k = 0 is feasible)."""
     pre = warm_start_cost(prob)
@@ -120,19 +121,16 @@ def case_starts(prob: Problem, cost: str, stiffness: str, done: dict) -> tuple:
 def run_comparison(base: Problem, out_dir: Path, costs=("J1", "J2", "J3"), stiffness=("zero", "free"),
                    starts=None, workers=None, seed=None, plots=True, progress=None) -> list[Case]:
     """Solve every (cost, stiffness) case and write the comparison files."""
-    from spacegaits_ocp.outputs import write_results
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    model = build_biped()
     done: dict[tuple[str, str], Case] = {}
     for cost, stiff in ORDER:
         if cost not in costs or stiff not in stiffness:
             continue
         prob = case_problem(base, cost, stiff)
         warm, also = case_starts(prob, cost, stiff, done)
-        report = solve_problem(prob, starts=starts or CASE_STARTS[stiff], workers=workers, seed=seed, model=model, warm=warm,
-                               also_from=also, progress=progress)
+        report = solve(prob, starts=starts or CASE_STARTS[stiff], workers=workers, seed=seed, warm=warm,
+                       also_from=also, progress=progress)
         case_dir = out_dir / f"{cost}_{'k0' if stiff == 'zero' else 'kfree'}"
         summary = write_results(report, case_dir, plots=plots)
         seq = None

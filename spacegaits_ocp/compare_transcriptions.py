@@ -52,9 +52,9 @@ def _sim_cells(sim: dict) -> dict:
 
 def run(results: Path, steps: int, progress=print) -> list[dict]:
     from spacegaits_ocp.problem import load
+    from spacegaits_ocp.records import write_result
     from spacegaits_ocp.simulate.biped_closed_loop import simulate_result_dir
-    from spacegaits_ocp.solve import solve_problem
-    from spacegaits_ocp.solve_hzd import solve_hzd_problem, write_hzd_results
+    from spacegaits_ocp.solve import solve
 
     rows = []
     for cost, k in CASES:
@@ -68,8 +68,8 @@ def run(results: Path, steps: int, progress=print) -> list[dict]:
                 free_dir, steps=steps, out=results / "transcriptions" / f"free_{cost}_{k}", progress=progress))
         prob = load(ROOT / "problems" / f"biped_hzd_{cost}_{k}.toml")
         t0 = time.perf_counter()
-        report = solve_hzd_problem(prob, progress=progress)
-        s = write_hzd_results(report, hzd_dir)
+        report = solve(prob, progress=progress)
+        s = write_result(report, hzd_dir)
         total = time.perf_counter() - t0
         row["hzd"] = {"cost_value": s["costs"][cost], "k": s["design"]["k"], "success": report.success,
                       "delta_zero_sq": s["delta_zero_sq"], "solve_time_s": s["solver"]["wall_time_s"]
@@ -80,8 +80,8 @@ def run(results: Path, steps: int, progress=print) -> list[dict]:
             # The free collocation contains every HZD gait: started from this one, it must do
             # at least as well (the shipped free optimum is then a worse local optimum).
             progress(f"{cost} {k}: HZD below the free optimum; free collocation from the HZD optimum")
-            free = solve_problem(load(ROOT / "problems" / f"biped_{cost}_{k}.toml"), starts=1,
-                                 warm=report.solution, progress=progress)
+            free = solve(load(ROOT / "problems" / f"biped_{cost}_{k}.toml"), starts=1, warm=report.solution,
+                         progress=progress)
             row["free"]["from_hzd"] = {"cost_value": free.solution.costs[cost], "k": free.solution.stiffness,
                                        "success": free.success}
         progress(f"{cost} {k}: simulating the HZD optimum")
@@ -182,10 +182,9 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.flush()
 
     rows = run(results, args.steps, progress)
-    from spacegaits_ocp.outputs import _clean
+    from spacegaits_ocp.records.common import write_json
 
-    (results / "transcriptions.json").write_text(json.dumps(_clean({"steps": args.steps, "rows": rows}),
-                                                            indent=2) + "\n")
+    write_json(results / "transcriptions.json", {"steps": args.steps, "rows": rows})
     (results / "transcriptions.md").write_text(markdown(rows, args.steps))
     print(f"wrote {results / 'transcriptions.md'}")
     return 0

@@ -76,6 +76,24 @@ class Key:
         return f"{kind}{rng}" + (f" [{self.unit}]" if self.unit != "-" else "") + (' or "free"' if self.free else "")
 
 
+#: The ``[search]`` table: the design search over the stiffness k (spacegaits_ocp.solve.search).
+SEARCH_TABLE: dict[str, Key] = {
+    "method": Key(str, "profile", doc="with a free k: 'profile' (a continuation profile of the cost over a grid of "
+                  "k, then joint solves from its best points, with a certificate) or 'local' (the multistart "
+                  "alone)", choices=("profile", "local")),
+    "points": Key(int, 12, doc="profile: grid points, k = 0 included when design.k_min = 0", lo=2, hi=200),
+    "spacing": Key(str, "log", doc="profile: grid spacing (a log grid starts at a positive k; k = 0 is its own "
+                   "point where design.k_min = 0)", choices=("log", "linear")),
+    "k_low": Key(float, None, "N/m", "profile: lowest k (default design.k_min)", lo=0.0, optional=True),
+    "k_high": Key(float, None, "N/m", "profile: highest k (default design.k_max)", lo=0.0, lo_open=True,
+                  optional=True),
+    "joint_starts": Key(int, 2, doc="profile: joint solves (k free) from the lowest local minima of the profile",
+                        lo=1, hi=20),
+    "intervals": Key(int, 0, doc="profile: mesh intervals (per phase) of the profile and the joint solves that "
+                     "follow it (0: transcription.intervals)", lo=0, hi=2000),
+}
+
+
 SCHEMA: dict[str, dict[str, Key]] = {
     "": {
         "name": Key(str, None, doc="problem name (default: the file name)", optional=True),
@@ -175,6 +193,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
                        "(the first use of a model structure compiles, about 20 s), 'never'",
                        choices=("auto", "never")),
     },
+    "search": SEARCH_TABLE,
 }
 
 
@@ -530,6 +549,7 @@ def _quadruped_schema(model: str) -> dict[str, dict[str, Key]]:
             "seed": Key(int, 0, doc="seed of the multistart's random initial guesses", lo=0),
             "compile": SCHEMA["solver"]["compile"],
         },
+        "search": SEARCH_TABLE,
     }
 
 

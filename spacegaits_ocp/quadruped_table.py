@@ -160,15 +160,16 @@ def write_gaits(results: Path) -> list[Path]:
 def solve_all(results: Path, problems: Path, progress=None) -> list[bool]:
     """Solve every ``problems/quadruped_*.toml`` into ``results/<name>/``."""
     from spacegaits_ocp import problem as problem_file
-    from spacegaits_ocp.commands.solve import backend
+    from spacegaits_ocp import records
 
     ok = []
     for path in sorted(Path(problems).glob("quadruped_*.toml")):
         prob = problem_file.load(path)
-        outcome = backend(prob)(prob, Path(results) / prob.name, progress=progress)
+        out = Path(results) / prob.name
+        result, summary = records.solve_and_write(prob, out, progress=progress)
         if progress:
-            progress(outcome.line)
-        ok.append(outcome.success)
+            progress(records.outcome_line(result, summary, out))
+        ok.append(result.success)
     return ok
 
 

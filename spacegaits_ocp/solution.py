@@ -117,6 +117,16 @@ class Solution:
         return len(self.fractions)
 
     @property
+    def mesh_size(self) -> int:
+        """Mesh intervals N (the solve history's ``mesh``)."""
+        return self.N
+
+    @property
+    def design(self) -> dict:
+        """The design variables: ``k`` [N/m]."""
+        return {"k": self.stiffness}
+
+    @property
     def p(self) -> np.ndarray:
         """Parameter vector of the model Functions."""
         return self.params.vector(self.stiffness)
@@ -140,18 +150,7 @@ class Solution:
     # ------------------------------------------------------------- sampling
     def sample_states(self, t) -> np.ndarray:
         """(10, len(t)) states of the collocation polynomials at times t [s]."""
-        t = np.atleast_1d(np.asarray(t, float))
-        k = self.interval_of(t)
-        edges = self.mesh_times
-        h = np.diff(edges)
-        s = (t - edges[k]) / h[k]
-        basis = self.scheme.basis(s)  # (n, d+1)
-        d = self.scheme.degree
-        out = np.empty((self.X.shape[0], t.size))
-        for i, (kk, b) in enumerate(zip(k, basis)):
-            pts = np.hstack([self.X[:, kk : kk + 1], self.Xc[:, kk * d : (kk + 1) * d]])
-            out[:, i] = pts @ b
-        return out
+        return self.scheme.interpolate(self.mesh_times, self.X, self.Xc, t)
 
     def sample_inputs(self, t) -> np.ndarray:
         """(4, len(t)) inputs at times t: constant on each interval."""

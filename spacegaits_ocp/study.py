@@ -557,7 +557,8 @@ def solve_hzd_case(prob, out_dir: Path, starts: int, guess: dict | None = None, 
     ``study_case.json`` records the same problem values, starts and guess.  ``ocps`` keeps the
     NLPs of earlier cases by stiffness mode (a fixed-k NLP serves every fixed k).  With ``solve``
     False a case that is not on disk is an :class:`InputError`."""
-    from spacegaits_ocp.solve_hzd import solve_hzd_problem, write_hzd_results
+    from spacegaits_ocp.records import solve_and_write
+    from spacegaits_ocp.solve.hzd_solution import BlocksStart
 
     out_dir = Path(out_dir)
     marker = out_dir / "study_case.json"
@@ -570,14 +571,10 @@ def solve_hzd_case(prob, out_dir: Path, starts: int, guess: dict | None = None, 
     if not solve:
         raise InputError(str(out_dir), "study_case.json", "missing or stale", "a solved case (run without --no-solve)")
     t0 = time.perf_counter()
-    ocps = {} if ocps is None else ocps
-    mode = prob["design"]["k_mode"]
-    report = solve_hzd_problem(prob, starts=starts, model=model, hzd=hzd, guesses=[guess] if guess else [],
-                               warm=True, ocp=ocps.get(mode), progress=progress)
-    ocps[mode] = report.ocp
-    summary = write_hzd_results(report, out_dir, plots=False)
+    report, summary = solve_and_write(prob, out_dir, plots=False, starts=starts, workers=1,
+                                      also_from=[BlocksStart(guess)] if guess else [], progress=progress)
     wall = time.perf_counter() - t0
-    blocks = report.blocks()
+    blocks = report.solution.blocks
     marker.write_text(json.dumps({**stamp, "wall_time_s": wall, "blocks": {k: v.tolist() for k, v in blocks.items()}})
                       + "\n")
     return HZDCase(summary, blocks, wall)
@@ -782,8 +779,7 @@ def solve_case(prob, out_dir: Path, starts: int, also_from=(), reuse: bool = Tru
                model=None) -> StudyCase:
     """Solve ``prob`` into ``out_dir`` (summary.json, trajectory.csv, plots), or read it back
     when ``out_dir/study_case.json`` records the same problem values and starts."""
-    from spacegaits_ocp.outputs import write_results
-    from spacegaits_ocp.solve import solve_problem
+    from spacegaits_ocp.records import solve_and_write
 
     out_dir = Path(out_dir)
     marker = out_dir / "study_case.json"
@@ -793,10 +789,9 @@ def solve_case(prob, out_dir: Path, starts: int, also_from=(), reuse: bool = Tru
         if all(info.get(k) == v for k, v in stamp.items()):
             return StudyCase(json.loads((out_dir / "summary.json").read_text()), None, info.get("wall_time_s", 0.0))
     t0 = time.perf_counter()
-    report = solve_problem(prob, starts=starts, workers=1, also_from=list(also_from), model=model,
-                           progress=progress)
+    report, summary = solve_and_write(prob, out_dir, plots=True, starts=starts, workers=1,
+                                      also_from=list(also_from), progress=progress)
     wall = time.perf_counter() - t0
-    summary = write_results(report, out_dir, plots=True)
     marker.write_text(json.dumps({**stamp, "wall_time_s": wall, "also_from": len(also_from)}, indent=2) + "\n")
     return StudyCase(summary, report, wall)
 

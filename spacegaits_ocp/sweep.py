@@ -28,6 +28,7 @@ import numpy as np
 
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.problem import RENAMED, Problem
+from spacegaits_ocp.records import solve_and_write
 
 EXECUTORS = ("local", "dask")
 
@@ -191,13 +192,11 @@ def mean_duty_factor(hildebrand: dict) -> float | None:
 def _solve_case(base: Problem, case: SweepCase, case_dir: str, starts, seed, plots: bool) -> tuple[dict, float]:
     """Solve one case in this process; returns its summary and wall time [s]."""
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    from spacegaits_ocp.commands.solve import backend
-
     prob = case_problem(base, case)
     t0 = time.perf_counter()
-    outcome = backend(prob)(prob, Path(case_dir), starts=starts, workers=1, seed=seed, plots=plots,
-                            progress=None)
-    return outcome.summary, time.perf_counter() - t0
+    _, summary = solve_and_write(prob, Path(case_dir), plots=plots, starts=starts, workers=1, seed=seed,
+                                 progress=None)
+    return summary, time.perf_counter() - t0
 
 
 def _reusable(case_dir: Path, case: SweepCase, digest: str) -> dict | None:

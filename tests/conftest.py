@@ -17,16 +17,13 @@ _SOLVED: dict = {}
 
 @pytest.fixture(scope="session")
 def solved():
-    """``solved(name)`` -> SolveReport of ``problems/<name>.toml``, solved as ``spacegaits solve`` does."""
-    from spacegaits_ocp.models.biped import build_biped
+    """``solved(name)`` -> SolveResult of ``problems/<name>.toml``, solved as ``spacegaits solve`` does."""
     from spacegaits_ocp.problem import load
-    from spacegaits_ocp.solve import solve_problem
-
-    model = build_biped()
+    from spacegaits_ocp.solve import solve
 
     def get(name: str):
         if name not in _SOLVED:
-            _SOLVED[name] = solve_problem(load(PROBLEM_DIR / f"{name}.toml"), model=model, progress=None)
+            _SOLVED[name] = solve(load(PROBLEM_DIR / f"{name}.toml"), progress=None)
         return _SOLVED[name]
 
     return get

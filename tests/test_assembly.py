@@ -11,7 +11,7 @@ import pytest
 
 from spacegaits_ocp.models.biped import build_biped
 from spacegaits_ocp.problem import load
-from spacegaits_ocp.solve import uniform
+from spacegaits_ocp.solve.backends.biped import uniform
 from spacegaits_ocp.transcription.biped_gait import BipedGaitOCP
 from spacegaits_ocp.transcription.nlp import NLP
 from spacegaits_ocp.transcription.quadruped_gait import (

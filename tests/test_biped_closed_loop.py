@@ -28,12 +28,12 @@ ROOT = Path(__file__).resolve().parent.parent
 @pytest.fixture(scope="module")
 def hzd_result(tmp_path_factory):
     """An HZD result directory (biped_hzd_J1_k0, one start) and its report."""
-    from spacegaits_ocp.solve_hzd import solve_hzd_problem, write_hzd_results
+    from spacegaits_ocp.records import solve_and_write
 
     out = tmp_path_factory.mktemp("hzd_J1_k0")
-    rep = solve_hzd_problem(load(ROOT / "problems" / "biped_hzd_J1_k0.toml"), starts=1)
+    rep, _ = solve_and_write(load(ROOT / "problems" / "biped_hzd_J1_k0.toml"), out, plots=False, starts=1,
+                             progress=None)
     assert rep.success, rep.reason
-    write_hzd_results(rep, out, plots=False)
     return out, rep
 
 

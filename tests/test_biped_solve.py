@@ -8,8 +8,8 @@ import pytest
 from conftest import PROBLEM_DIR
 
 from spacegaits_ocp import cli
-from spacegaits_ocp.outputs import TRAJECTORY_COLUMNS, write_results
 from spacegaits_ocp.problem import load
+from spacegaits_ocp.records.biped import TRAJECTORY_COLUMNS, write_results
 
 #: The shipped free-collocation biped problems (the HZD ones are solved in test_hzd.py).
 SHIPPED = sorted(p.stem for p in PROBLEM_DIR.glob("biped_*.toml")
@@ -37,7 +37,7 @@ def test_presolve_ladder_carries_the_coarse_optimum_to_the_file_mesh(solved):
     """``transcription.presolve = 6`` (biped_J1_k0): the multistart runs on 6 intervals, its
     optimum warm-starts 15 and then the file's 30; the coarse optima are in the history, the
     final one is on the file's mesh or a refinement of it."""
-    from spacegaits_ocp.solve import presolve_ladder
+    from spacegaits_ocp.solve.backends.biped import presolve_ladder
 
     prob = load(PROBLEM_DIR / "biped_J1_k0.toml")
     assert prob["transcription"]["presolve"] == 6 and prob["transcription"]["intervals"] == 30
@@ -57,7 +57,7 @@ def test_presolve_ladder_carries_the_coarse_optimum_to_the_file_mesh(solved):
     ("J2", "free", "J3", "J3"), ("J3", "fixed", "J1", "J1"), ("J1", "fixed", "J1", None),
 ])
 def test_warm_start_cost_follows_the_file(cost, mode, setting, expected):
-    from spacegaits_ocp.solve import warm_start_cost
+    from spacegaits_ocp.solve.backends.biped import warm_start_cost
 
     prob = load(PROBLEM_DIR / "biped_J1_k0.toml").with_changes(
         {"cost": cost, "design.k_mode": mode, "solver.warm_start": setting})
@@ -101,7 +101,7 @@ def test_inverse_dynamics_inputs_recover_the_inputs_that_made_the_accelerations(
     """On states with accelerations from the stance dynamics under known piecewise-constant
     inputs, the guess's least squares returns those inputs; outside the bounds it clips."""
     from spacegaits_ocp.models.biped import build_biped
-    from spacegaits_ocp.solve import uniform
+    from spacegaits_ocp.solve.backends.biped import uniform
     from spacegaits_ocp.transcription.biped_gait import BipedGaitOCP
 
     prob = load(PROBLEM_DIR / "biped_J1_kfree.toml").with_changes({"transcription.intervals": 6})
@@ -132,11 +132,11 @@ def test_free_stiffness_with_the_k0_start_never_costs_more(solved):
     """k = 0 is feasible for the k-free problem: started also from the k = 0 optimum (as
     ``compare`` does), the free optimum cannot be costlier."""
     from spacegaits_ocp.problem import load
-    from spacegaits_ocp.solve import solve_problem
+    from spacegaits_ocp.solve import solve
 
     zero = solved("biped_J3_k0")
     prob = load(PROBLEM_DIR / "biped_J3_kfree.toml").with_changes({"solver.starts": 1})
-    free = solve_problem(prob, also_from=[zero.solution], progress=None)
+    free = solve(prob, also_from=[zero.solution], progress=None)
     assert free.success, free.reason
     assert free.solution.costs["J3"] <= zero.solution.costs["J3"] * 1.0001
 

@@ -42,11 +42,11 @@ def hzd(model):
 
 
 def solved_hzd(name: str):
-    """HZDSolveReport of a shipped HZD problem (two starts), cached for the module."""
-    from spacegaits_ocp.solve_hzd import solve_hzd_problem
+    """SolveResult of a shipped HZD problem (two starts), cached for the module."""
+    from spacegaits_ocp.solve import solve
 
     if name not in _SOLVED:
-        _SOLVED[name] = solve_hzd_problem(load(ROOT / "problems" / f"{name}.toml"), starts=2)
+        _SOLVED[name] = solve(load(ROOT / "problems" / f"{name}.toml"), starts=2, workers=1, progress=None)
     return _SOLVED[name]
 
 
@@ -176,10 +176,10 @@ def test_k_free_never_costlier_than_k_zero():
 
 
 def test_solve_and_write_outputs(tmp_path):
-    from spacegaits_ocp.solve_hzd import solve_and_write
+    from spacegaits_ocp.records import solve_and_write
 
     prob = load(ROOT / "problems" / "biped_hzd_J1_k0.toml")
-    out = solve_and_write(prob, tmp_path, starts=1, plots=True)
+    out, _ = solve_and_write(prob, tmp_path, plots=True, starts=1, progress=None)
     assert out.success
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["transcription"]["method"] == "hzd"
@@ -217,7 +217,7 @@ def _nlp_derivatives(ocp, w, lam):
 def test_compiled_kernels_give_the_sx_nlp_values_and_derivatives(model, hzd):
     """The NLP over the compiled impact and node kernels (MX) and the one over their SX Functions
     (expanded) agree in f, g and every derivative IPOPT uses (J3, k free: every block)."""
-    from spacegaits_ocp.solve import ipopt_options
+    from spacegaits_ocp.solve import backend_named
     from spacegaits_ocp.transcription import kernels
     from spacegaits_ocp.transcription.hzd import BipedHZDOCP
 
@@ -229,7 +229,7 @@ def test_compiled_kernels_give_the_sx_nlp_values_and_derivatives(model, hzd):
     for compiled in (True, False):
         ocp = BipedHZDOCP(prob, model, hzd, compile=compiled)
         assert ocp.kernels.compiled == compiled and ocp.expand == (not compiled)
-        ocp.nlp.build_solver(ipopt_options(prob), expand=ocp.expand)
+        ocp.nlp.build_solver(backend_named("biped-hzd").ipopt_options(ocp, warm=False), expand=ocp.expand)
         if compiled:
             w = ocp.guess_from_shape(ocp.random_shape(rng)) / ocp.nlp._wscale
             lam = rng.normal(size=ocp.nlp._gscale.size)
@@ -276,12 +276,12 @@ def test_node_kernel_on_the_surface_is_the_manifold(model, hzd):
 def test_guess_completion_satisfies_the_lifted_power_constraints(model, hzd):
     """The analytic guess carries the node powers and slacks of its own gait: the zd.power and
     power_split rows of g vanish there."""
-    from spacegaits_ocp.solve import ipopt_options
+    from spacegaits_ocp.solve import backend_named
     from spacegaits_ocp.transcription.hzd import BipedHZDOCP
 
     prob = load(ROOT / "problems" / "biped_hzd_J2_k0.toml")
     ocp = BipedHZDOCP(prob, model, hzd, compile=False)
-    ocp.nlp.build_solver(ipopt_options(prob), expand=False)
+    ocp.nlp.build_solver(backend_named("biped-hzd").ipopt_options(ocp, warm=False), expand=False)
     w = ocp.guess_from_shape(ocp.default_shape())
     g = np.array(ocp.nlp._solvers["default"].get_function("nlp_g")(w / ocp.nlp._wscale, [])).ravel()
     g = g * ocp.nlp._gscale
@@ -295,10 +295,10 @@ def test_guess_completion_satisfies_the_lifted_power_constraints(model, hzd):
 
 def test_compile_never_gives_the_same_optimum():
     """``solver.compile = "never"`` (SX Functions, expanded NLP) solves to the compiled optimum."""
-    from spacegaits_ocp.solve_hzd import solve_hzd_problem
+    from spacegaits_ocp.solve import solve
 
     prob = load(ROOT / "problems" / "biped_hzd_J2_k0.toml").with_changes({"solver.compile": "never"})
-    rep = solve_hzd_problem(prob, starts=1)
+    rep = solve(prob, starts=1, progress=None)
     assert not rep.ocp.kernels.compiled and rep.ocp.expand
     assert rep.success, rep.reason
     ref = solved_hzd("biped_hzd_J2_k0").solution.costs["J2"]
@@ -309,9 +309,9 @@ def test_buffered_checks_equal_the_reference_implementations():
     """The HZD checks' buffered closed loop and the passive-energy check with the compiled stance
     ODE give the values of :class:`ClosedLoop` and of the check with the SX ODE (same
     integrations)."""
-    from spacegaits_ocp.analysis.checks import passive_energy_check
     from spacegaits_ocp.simulate.biped_closed_loop import ClosedLoop, VirtualConstraints
-    from spacegaits_ocp.solve_hzd import FastClosedLoop
+    from spacegaits_ocp.solve.checks.biped import passive_energy_check
+    from spacegaits_ocp.solve.checks.hzd import FastClosedLoop
 
     rep = solved_hzd("biped_hzd_J1_kfree")
     sol = rep.solution

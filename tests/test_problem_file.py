@@ -142,7 +142,7 @@ def test_bad_quadruped_file_exits_2_with_a_clear_message(tmp_path, capsys, text,
 
 @pytest.mark.parametrize("path", QUADRUPED_PROBLEMS, ids=[p.stem for p in QUADRUPED_PROBLEMS])
 def test_shipped_quadruped_files_are_valid(path):
-    from spacegaits_ocp.solve_quadruped import quadruped_setup
+    from spacegaits_ocp.solve.backends.quadruped import quadruped_setup
 
     prob = load(path)
     assert prob.name == path.stem and prob.model.startswith("quadruped_")

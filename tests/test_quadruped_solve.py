@@ -4,7 +4,7 @@ One session-scoped fixture solves each ``problems/quadruped_*.toml`` once (plots
 one of them) and the tests check the written files against the physics: re-integration of
 every phase with the optimal torques, energy of the passive bound, the escape-velocity
 limit, the slope, the Hildebrand class of each gait, and the ``solution.json`` round trip
-that the forward simulator reads (:func:`spacegaits_ocp.solve_quadruped.load_result`).
+that the forward simulator reads (:func:`spacegaits_ocp.records.quadruped.load_result`).
 The design optimisations (Earth, Mars) are the slow ones and are marked ``slow``.
 """
 
@@ -14,6 +14,7 @@ import csv
 import json
 import os
 from pathlib import Path
+from typing import NamedTuple
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
@@ -21,8 +22,8 @@ import numpy as np
 import pytest
 
 from spacegaits_ocp import problem as problem_file
-from spacegaits_ocp.commands.solve import backend
-from spacegaits_ocp.solve_quadruped import load_result
+from spacegaits_ocp.records import solve_and_write
+from spacegaits_ocp.records.quadruped import load_result
 
 ROOT = Path(__file__).parent.parent
 SHIPPED = sorted((ROOT / "problems").glob("quadruped_*.toml"))
@@ -40,11 +41,18 @@ def solved(tmp_path_factory):
         if name not in cache:
             prob = problem_file.load(ROOT / "problems" / f"{name}.toml")
             out = base / name
-            outcome = backend(prob)(prob, out, plots=(name == PLOTTED), progress=None)
-            cache[name] = (outcome, out)
+            result, summary = solve_and_write(prob, out, plots=(name == PLOTTED), progress=None)
+            cache[name] = (Outcome(result.success, summary), out)
         return cache[name]
 
     return get
+
+
+class Outcome(NamedTuple):
+    """A solve's verdict and its summary.json content."""
+
+    success: bool
+    summary: dict
 
 
 def _params():
@@ -208,7 +216,7 @@ def test_soil_enters_as_series_stiffness_and_damping(tmp_path):
     """environment.soil = "seed_demo" (K = 30000, B = 22500, n = 1.5): linearised under half
     the weight, x_s = (F / K)^(1/n), k_g = n K x_s^(n-1), c_g = B x_s^n; the dynamics use
     k k_g / (k + k_g) and c c_g / (c + c_g) (spec contact.md)."""
-    from spacegaits_ocp.solve_quadruped import quadruped_setup
+    from spacegaits_ocp.solve.backends.quadruped import quadruped_setup
     from spacegaits_ocp.transcription.quadruped_gait import QuadrupedGaitOCP
 
     text = (ROOT / "problems" / "quadruped_moon_bound.toml").read_text().replace(

@@ -207,10 +207,10 @@ def test_pose_keys_default_off_and_are_validated():
 
 
 def test_fixed_pose_holds_at_the_solution_of_a_coarse_solve():
-    from spacegaits_ocp.solve import solve_problem
+    from spacegaits_ocp.solve import solve
 
     prob = load(PROBLEM_DIR / "study_pose_J1_kfree.toml").with_changes({**COARSE, "solver.starts": 1})
-    rep = solve_problem(prob, progress=None)
+    rep = solve(prob, progress=None)
     sol = rep.solution
     assert sol.solver.success, sol.solver.status
     a = prob["gait"]["pose_angle"]
@@ -220,7 +220,7 @@ def test_fixed_pose_holds_at_the_solution_of_a_coarse_solve():
     # the pose puts the swing foot on the ground, one pose step length ahead
     assert sol.step_length == pytest.approx(2 * prob["robot"]["leg_length"] * np.sin(a), abs=1e-8)
     # without the key the same coarse problem ends elsewhere
-    free = solve_problem(prob.with_changes({"gait.fixed_pose": False}), progress=None).solution
+    free = solve(prob.with_changes({"gait.fixed_pose": False}), progress=None).solution
     assert np.max(np.abs(free.X[:5, -1] - fixed_pose(a))) > 1e-3
 
 

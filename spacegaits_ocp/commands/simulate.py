@@ -1,7 +1,7 @@
 """``spacegaits simulate RESULT_DIR``: hybrid forward simulation of a solved gait.
 
 Reads ``RESULT_DIR/summary.json``'s ``model``.  Quadruped models: the stored
-stride (``solution.json``, via :func:`~spacegaits_ocp.solve_quadruped.load_result`)
+stride (``solution.json``, via :func:`~spacegaits_ocp.records.quadruped.load_result`)
 is re-run with its controller (optimal hip torques as feed-forward, PD leg
 positioning in flight, and -- unless ``--open-loop`` -- the seed's per-flight
 update of the touchdown angles and stance torques, an LQR on the linearised
@@ -99,13 +99,13 @@ def run(args) -> int:
         terrain = load_terrain(args.terrain)
     if args.pd_frequency is not None and not args.pd_frequency > 0:
         raise InputError(SOURCE, "--pd-frequency", args.pd_frequency, "a frequency > 0 rad/s")
+    from spacegaits_ocp.records.quadruped import load_result
     from spacegaits_ocp.simulate.quadruped_hybrid import SimulationSettings
     from spacegaits_ocp.simulate.quadruped_reference import reference_from_record
     from spacegaits_ocp.simulate.quadruped_setup import (
         simulate_reference,
         write_simulation,
     )
-    from spacegaits_ocp.solve_quadruped import load_result
 
     record = load_result(result_dir)
     reference = reference_from_record(record)

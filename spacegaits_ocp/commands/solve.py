@@ -8,36 +8,13 @@ results are still written, with ``"success": false`` and the reason).
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 from pathlib import Path
 
 from spacegaits_ocp import problem as problem_file
+from spacegaits_ocp import records
 from spacegaits_ocp.commands.arguments import int_at_least
-
-#: The module and function that solve and write a problem, by (model family, transcription
-#: method); each returns a :class:`~spacegaits_ocp.outputs.SolveOutcome`.  The family is the
-#: model name up to its first underscore (``quadruped_sagittal`` -> ``quadruped``).
-BACKENDS = {
-    ("biped", "collocation"): "spacegaits_ocp.outputs:solve_and_write",
-    ("biped", "hzd"): "spacegaits_ocp.solve_hzd:solve_and_write",
-    ("quadruped", "collocation"): "spacegaits_ocp.solve_quadruped:solve_and_write",
-}
-
-
-def backend(prob):
-    """The ``solve_and_write`` function for a problem."""
-    family = prob.model.split("_")[0]
-    method = prob["transcription"]["method"]
-    target = BACKENDS.get((family, method))
-    if target is None:
-        from spacegaits_ocp.errors import InputError
-
-        raise InputError(str(prob.path or "<problem>"), "transcription.method", method,
-                         "for model " + repr(prob.model) + ": one of "
-                         + ", ".join(repr(m) for f, m in BACKENDS if f == family))
-    module, _, name = target.partition(":")
-    return getattr(importlib.import_module(module), name)
+from spacegaits_ocp.solve import default_progress, solve
 
 
 def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
@@ -64,11 +41,8 @@ def register(subparsers) -> None:
 def run(args) -> int:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     prob = problem_file.load(args.problem)
-    solve_and_write = backend(prob)
-    from spacegaits_ocp.solve import default_progress
-
     out = Path(args.out) if args.out else Path("results") / prob.name
-    outcome = solve_and_write(prob, out, starts=args.starts, workers=args.workers, seed=args.seed,
-                              plots=not args.no_plots, progress=default_progress)
-    print(outcome.line)
-    return 0 if outcome.success else 1
+    result = solve(prob, starts=args.starts, workers=args.workers, seed=args.seed, progress=default_progress)
+    summary = records.write_result(result, out, plots=not args.no_plots)
+    print(records.outcome_line(result, summary, out))
+    return 0 if result.success else 1

@@ -656,9 +656,9 @@ def simulate_result_dir(result_dir: Path, steps: int = 65, out: Path | None = No
 
     files += [f.name for f in write_simulation_plots(rows, header, result, out)]
     result["files"] = files
-    from spacegaits_ocp.outputs import _clean
+    from spacegaits_ocp.json_values import json_safe
 
-    result = _clean(result)
+    result = json_safe(result)
     (out / "simulation.json").write_text(json.dumps(result, indent=2) + "\n")
     return result
 

@@ -11,7 +11,7 @@ simulator follows the optimum by phase and normalised phase time while the
 real phase switches happen at real events.
 
 Sources: a :class:`~spacegaits_ocp.transcription.quadruped_gait.QuadrupedGaitResult`
-(in-process solve) or a :class:`~spacegaits_ocp.solve_quadruped.QuadrupedResultRecord`
+(in-process solve) or a :class:`~spacegaits_ocp.records.quadruped.QuadrupedResultRecord`
 (``load_result(result_dir)``).  Both carry per phase ``name, t_start, duration,
 mesh_times, collocation_times, X, Xc, U, p`` (shapes as in
 :class:`~spacegaits_ocp.transcription.multiphase.PhaseValues`).
@@ -281,7 +281,7 @@ def build_reference(model: VirtualLegModel, sequence, phases, stride_length: flo
     phases : list
         Per phase an object with ``name, t_start, duration, mesh_times,
         collocation_times, X, Xc, U, p`` (:class:`PhaseValues` or
-        :class:`~spacegaits_ocp.solve_quadruped.PhaseRecord`).
+        :class:`~spacegaits_ocp.records.quadruped.PhaseRecord`).
     stride_length : float
         [m].
     source : str

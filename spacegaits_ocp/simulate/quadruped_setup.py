@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from spacegaits_ocp.json_values import json_safe
 from spacegaits_ocp.models.virtual_leg import PARAM_ROLES
-from spacegaits_ocp.outputs import _clean
 from spacegaits_ocp.simulate.quadruped_hybrid import (
     HybridSimulationResult,
     SimulationSettings,
@@ -152,7 +152,7 @@ def write_simulation(res: HybridSimulationResult, reference: GaitReference, out:
 
         plot_files = write_simulation_plots(res, reference, out)
     summary["plots"] = {k: str(v) for k, v in plot_files.items()}
-    summary = _clean(summary)
+    summary = json_safe(summary)
     with open(out / "simulation.json", "w") as fh:
         json.dump(summary, fh, indent=2)
         fh.write("\n")

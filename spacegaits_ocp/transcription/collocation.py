@@ -131,6 +131,21 @@ class CollocationScheme:
     def end_is_collocated(self) -> bool:
         return self.scheme == "radau"
 
+    def interpolate(self, mesh_times: np.ndarray, X: np.ndarray, Xc: np.ndarray, t) -> np.ndarray:
+        """(nx, len(t)) states of the collocation polynomials at times t [s] (a mesh time starts
+        the next interval); ``X`` (nx, N+1) at the mesh times, ``Xc`` (nx, N d) at the
+        collocation points."""
+        t = np.atleast_1d(np.asarray(t, float))
+        N = len(mesh_times) - 1
+        k = np.clip(np.searchsorted(mesh_times, t, side="right") - 1, 0, N - 1)
+        h = np.diff(mesh_times)
+        basis = self.basis((t - mesh_times[k]) / h[k])  # (n, d+1)
+        d = self.degree
+        out = np.empty((X.shape[0], t.size))
+        for i, (kk, b) in enumerate(zip(k, basis)):
+            out[:, i] = np.hstack([X[:, kk : kk + 1], Xc[:, kk * d : (kk + 1) * d]]) @ b
+        return out
+
 
 def free_parameters(n: int, p_constant: np.ndarray | None) -> list[int]:
     """Indices of the parameter entries that are not constants (NaN in ``p_constant``)."""

@@ -43,7 +43,7 @@ constrained to that expression; J2 = int_0^1 |Pn| ds) interpolated to the cost g
 slacks Pn = P+ - P- of :func:`spacegaits_ocp.costs.absolute_power_integral_slack` and the
 trapezoidal weights make the objective linear in the slacks.  The quadrature errors
 are measured after each solve against an adaptive integration of the zero dynamics and a
-dense Simpson rule of the costs (``checks`` of :mod:`spacegaits_ocp.solve_hzd`).
+dense Simpson rule of the costs (:mod:`spacegaits_ocp.solve.checks.hzd`).
 
 Decision vector, in order (block names):
 ``theta_minus`` (1,), ``k`` (1,) (fixed by its bounds when the stiffness is fixed),
@@ -299,7 +299,7 @@ class BipedHZDOCP:
         self.s, self.S = chebyshev_lobatto(self.n)
         self.k_free = problem["design"]["k_mode"] == "free"
         self.nlp = NLP()
-        #: Names of the IPOPT solvers built on :attr:`nlp` (by :func:`~spacegaits_ocp.solve_hzd.solve_hzd_problem`).
+        #: Names of the IPOPT solvers built on :attr:`nlp` (by the solve driver's back end, :mod:`spacegaits_ocp.solve.backends.hzd`).
         self.solvers: set[str] = set()
         self._build()
 

@@ -1,4 +1,4 @@
-"""Physical checks of a solved biped gait, each with its value and tolerance.
+"""Physical checks of a solved biped gait (free collocation), each with its value and tolerance.
 
 - ``reintegration``: an independent high-accuracy integration (scipy DOP853) of
   the stance with the same piecewise-constant inputs agrees with the collocated
@@ -18,73 +18,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from spacegaits_ocp.simulate.fast_function import FastFunction
-from spacegaits_ocp.simulate.reintegrate import (
-    Reintegration,
-    integrate_passive,
-    reintegrate,
-)
+from spacegaits_ocp.simulate.reintegrate import integrate_passive, reintegrate
 from spacegaits_ocp.solution import Solution
-
-
-@dataclass
-class Check:
-    """One physical check.
-
-    Attributes
-    ----------
-    name : str
-    value : float
-        The measured quantity (an error or a violation; smaller is better).
-    tolerance : float
-    unit : str
-    passed : bool
-    """
-
-    name: str
-    value: float
-    tolerance: float
-    unit: str = "-"
-
-    @property
-    def passed(self) -> bool:
-        return bool(np.isfinite(self.value) and self.value <= self.tolerance)
-
-    def to_dict(self) -> dict:
-        return {"value": float(self.value), "tolerance": float(self.tolerance), "unit": self.unit,
-                "passed": self.passed}
-
-
-@dataclass
-class CheckReport:
-    """All checks of a solution, and the per-interval data mesh refinement needs.
-
-    Attributes
-    ----------
-    checks : dict
-        name -> :class:`Check`.
-    reint : Reintegration
-    interval_violation : numpy.ndarray
-        (N,) largest relative path violation on the dense grid of each interval.
-    """
-
-    checks: dict
-    reint: Reintegration
-    interval_violation: np.ndarray
-
-    @property
-    def passed(self) -> bool:
-        return all(c.passed for c in self.checks.values())
-
-    def failed(self) -> list[str]:
-        return [n for n, c in self.checks.items() if not c.passed]
-
-    def to_dict(self) -> dict:
-        return {n: c.to_dict() for n, c in self.checks.items()}
+from spacegaits_ocp.solve.result import Check, CheckReport
 
 
 def check_solution(sol: Solution, tolerances: dict, clearance: bool) -> CheckReport:
@@ -145,7 +84,7 @@ def check_solution(sol: Solution, tolerances: dict, clearance: bool) -> CheckRep
                                  "max |solved - explicit map| (state, impulse)")
     checks.update(impulse_checks(sol))
     checks["passive_energy"] = passive_energy_check(sol, tolerances["energy_tolerance"])
-    return CheckReport(checks=checks, reint=reint, interval_violation=interval_violation)
+    return CheckReport(checks=checks, refinement={"reintegration": reint, "interval_violation": interval_violation})
 
 
 def impact_momentum_check(sol: Solution, tolerance: float) -> Check:

@@ -1,39 +1,19 @@
-"""Files a solve writes: ``summary.json``, ``trajectory.csv`` and the plots."""
+"""Result directories of the biped (free collocation and HZD): ``summary.json``,
+``trajectory.csv`` and the plots.
+"""
 
 from __future__ import annotations
 
 import csv
-import json
-import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from spacegaits_ocp.analysis.gait_metrics import biped_metrics
 from spacegaits_ocp.analysis.hildebrand import classify
+from spacegaits_ocp.records.common import json_safe, summary_head, write_json
 from spacegaits_ocp.solution import Solution
-from spacegaits_ocp.solve import SolveReport
-
-
-@dataclass
-class SolveOutcome:
-    """What ``spacegaits solve`` reports for one problem, whatever its model.
-
-    Attributes
-    ----------
-    success : bool
-        The solver succeeded and every physical check passed (exit code 0, else 1).
-    summary : dict
-        The content of the ``summary.json`` written.
-    line : str
-        One line for the terminal: verdict, costs, design, where the results are.
-    """
-
-    success: bool
-    summary: dict
-    line: str
-
+from spacegaits_ocp.solve.result import SolveResult
 
 #: Columns of trajectory.csv, in order, with units (the README's table).
 TRAJECTORY_COLUMNS = [
@@ -105,42 +85,11 @@ def hildebrand_of_biped(sol: Solution, steps: int = 8) -> dict:
     return out
 
 
-def _clean(obj):
-    """JSON-safe values (numpy scalars, inf / nan as strings)."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if math.isfinite(v) else str(v)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (np.bool_,)):
-        return bool(obj)
-    return obj
-
-
-def summary_head(problem, success: bool, reason: str) -> dict:
-    """The first keys of every summary.json (biped and quadruped): ``problem``, ``problem_file``,
-    ``model``, ``cost``, ``success``, ``reason``."""
-    return {
-        "problem": problem.name,
-        "problem_file": str(problem.path) if problem.path else None,
-        "model": problem.model,
-        "cost": problem.cost,
-        "success": success,
-        "reason": reason,
-    }
-
-
-def summary_dict(report: SolveReport) -> dict:
+def summary_dict(report: SolveResult) -> dict:
     sol = report.solution
     pr = report.problem
     metrics = biped_metrics(sol)
-    return _clean({
+    return json_safe({
         **summary_head(pr, report.success, report.reason),
         "status": sol.solver.status,
         "costs": sol.costs,
@@ -171,7 +120,7 @@ def summary_dict(report: SolveReport) -> dict:
     })
 
 
-def write_results(report: SolveReport, out_dir: Path, plots: bool = True) -> dict:
+def write_results(report: SolveResult, out_dir: Path, plots: bool = True) -> dict:
     """Write summary.json, trajectory.csv and the PNG plots into out_dir."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -183,23 +132,5 @@ def write_results(report: SolveReport, out_dir: Path, plots: bool = True) -> dic
 
         files += [p.name for p in write_biped_plots(table, summary, out_dir)]
     summary["files"] = files
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_json(out_dir / "summary.json", summary)
     return summary
-
-
-def solve_and_write(prob, out: Path, starts=None, workers=None, seed=None, plots: bool = True,
-                    progress=None) -> SolveOutcome:
-    """The biped free-collocation back end of ``spacegaits solve``: solve, write, summarise."""
-    from spacegaits_ocp.solve import solve_problem
-
-    report = solve_problem(prob, starts=starts, workers=workers, seed=seed, progress=progress)
-    summary = write_results(report, out, plots=plots)
-    return biped_outcome(prob, report, summary, out, f"{summary['transcription']['intervals']} intervals")
-
-
-def biped_outcome(prob, report, summary: dict, out: Path, detail: str) -> SolveOutcome:
-    """The SolveOutcome of a biped solve: verdict, every cost, k, ``detail``, where the files are."""
-    costs = ", ".join(f"{k} = {v:.6g}" for k, v in summary["costs"].items())
-    verdict = "success" if report.success else f"FAILED ({report.reason})"
-    line = f"{prob.name}: {verdict}; {costs}; k = {summary['design']['k']:.1f} N/m; {detail}; results in {out}/"
-    return SolveOutcome(report.success, summary, line)

@@ -1,0 +1,45 @@
+"""What every result directory shares: JSON-safe values, the first keys of summary.json and
+the schema version of the files a solve writes.
+
+Schema versions (``schema_version`` in summary.json and solution.json):
+
+1. (no key) before the biped took the quadruped's ``[design]`` / ``[environment]`` tables;
+   result folders of that version are still read by ``simulate``, ``classify`` and the studies
+   (their summary.json keys ``design.k``, ``gait``, ``model_parameters`` are unchanged).
+2. the biped's design and environment as the quadruped's; summary.json and solution.json
+   carry ``schema_version``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from spacegaits_ocp.json_values import json_safe
+
+#: Version of the summary.json / solution.json layout written now.
+SCHEMA_VERSION = 2
+
+
+def summary_head(problem, success: bool, reason: str) -> dict:
+    """The first keys of every summary.json (biped and quadruped): ``schema_version``, ``problem``,
+    ``problem_file``, ``model``, ``cost``, ``success``, ``reason``."""
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "problem": problem.name,
+        "problem_file": str(problem.path) if problem.path else None,
+        "model": problem.model,
+        "cost": problem.cost,
+        "success": success,
+        "reason": reason,
+    }
+
+
+def write_json(path: Path, data: dict, indent: int | None = 2) -> None:
+    """``data`` (made JSON-safe) as a JSON file with a final newline."""
+    Path(path).write_text(json.dumps(json_safe(data), indent=indent) + "\n")
+
+
+def read_summary(result_dir) -> dict:
+    """summary.json of a result directory (any schema version)."""
+    return json.loads((Path(result_dir) / "summary.json").read_text(encoding="utf-8"))

@@ -1,0 +1,394 @@
+"""Result directories of the quadruped: ``summary.json``, ``trajectory.csv``,
+``solution.json`` (everything a forward simulator needs) and the plots.
+
+The file ``solution.json`` (format ``spacegaits-quadruped-solution/1``)
+-------------------------------------------------------------------------
+A JSON object; arrays are nested lists, row-major (``X[i][k]`` is state i at
+mesh point k).  Keys:
+
+``format``          "spacegaits-quadruped-solution/1"
+``problem``         problem name; ``problem_file`` its path (or null)
+``model``           "quadruped_sagittal" or "quadruped_coronal"
+``success``         the solve's verdict (IPOPT and every check)
+``parameters``      {name: value} of the model's parameter vector (the
+                    ``SagittalParameters`` / ``CoronalParameters`` fields, SI
+                    units; ``k`` and ``c`` are the values the dynamics used, i.e.
+                    the series leg-soil equivalents when a soil is given; the
+                    foot entries are those of phase 0)
+``parameter_names`` the order of the parameter vector p
+``design``          {"k" [N/m], "l0" [m], "d" [m]} (d is v in the coronal plane;
+                    "k_leg" [N/m] the leg's own spring before any soil series)
+``sequence``        phase names of one stride, e.g. ["rear_stance", "flight",
+                    "front_stance", "flight"]; the stride is cyclic
+``durations``       [s] per phase; ``stride_time`` [s], ``stride_length`` [m]
+                    (advance of the shift coordinate x over a stride; 0 in the
+                    coronal plane), ``speed`` [m/s] (forward speed; coronal: the
+                    out-of-plane speed used to normalise costs), ``apex_height``
+                    [m] or null
+``scheme``          {"name": "radau"|"legendre", "degree": int}
+``phases``          one object per phase of the stride, in order:
+                    ``name``, ``t_start`` [s] (in the stride), ``duration`` [s],
+                    ``state_names`` (nx), ``input_names`` (nu = 2: hip torques
+                    [N m]), ``stance_legs``, ``airborne_legs``,
+                    ``mesh_times`` (N+1) and ``collocation_times`` (N d) [s,
+                    phase-local], ``X`` (nx x N+1) states at the mesh points,
+                    ``Xc`` (nx x N d) at the collocation points, ``U`` (nu x N)
+                    torques, constant on mesh interval k = [mesh_times[k],
+                    mesh_times[k+1]), ``p`` (np) the phase's parameter vector
+                    (stance feet in place), ``event`` ("touchdown" | "liftoff")
+                    and ``event_legs`` of the transition that ends the phase
+``touchdown_angles`` {leg: absolute leg angle [rad] at its touchdown} (angle
+                    from the downward slope normal, foot ahead positive; the
+                    value just before the touchdown transition)
+``liftoff_angles``   {leg: leg angle [rad] at lift-off}
+``initial_state``   {"phase": name of phase 0, "x": its state at t = 0}
+
+:func:`load_result` returns these as a :class:`QuadrupedResultRecord`.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from spacegaits_ocp.analysis.hildebrand import classify, tile_periodic
+from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.models.quadruped_coronal import CoronalParameters, coronal_model
+from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
+from spacegaits_ocp.records.common import SCHEMA_VERSION, json_safe, summary_head, write_json
+from spacegaits_ocp.solve.result import SolveResult
+
+SOLUTION_FORMAT = "spacegaits-quadruped-solution/1"
+
+
+@dataclass
+class PhaseRecord:
+    """One collocated phase of a stored stride (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+        Phase name (``flight``, ``rear_stance``, ``double_stance``, ``front_stance``;
+        coronal: ``left_stance`` / ``right_stance``).
+    t_start, duration : float
+        Start within the stride and duration [s].
+    state_names, input_names : list of str
+    stance_legs, airborne_legs : list of str
+    mesh_times : numpy.ndarray
+        (N+1,) phase-local times of the mesh points [s].
+    collocation_times : numpy.ndarray
+        (N d,) phase-local times of the collocation points [s].
+    X : numpy.ndarray
+        (nx, N+1) states at the mesh points.
+    Xc : numpy.ndarray
+        (nx, N d) states at the collocation points.
+    U : numpy.ndarray
+        (nu, N) hip torques [N m], constant on each mesh interval.
+    p : numpy.ndarray
+        (np,) parameter vector of the phase.
+    event : str
+        ``"touchdown"`` or ``"liftoff"``: the transition that ends the phase.
+    event_legs : list of str
+        Legs that land / lift off there.
+    """
+
+    name: str
+    t_start: float
+    duration: float
+    state_names: list
+    input_names: list
+    stance_legs: list
+    airborne_legs: list
+    mesh_times: np.ndarray
+    collocation_times: np.ndarray
+    X: np.ndarray
+    Xc: np.ndarray
+    U: np.ndarray
+    p: np.ndarray
+    event: str
+    event_legs: list
+
+    def torque(self, t: float) -> np.ndarray:
+        """(nu,) hip torques [N m] at phase-local time t (piecewise constant)."""
+        k = int(np.clip(np.searchsorted(self.mesh_times, t, side="right") - 1, 0, self.U.shape[1] - 1))
+        return self.U[:, k].copy()
+
+
+@dataclass
+class QuadrupedResultRecord:
+    """A solved quadruped stride as read from ``solution.json`` (:func:`load_result`).
+
+    Attributes
+    ----------
+    problem : str
+    problem_file : str or None
+    model : str
+        ``"quadruped_sagittal"`` or ``"quadruped_coronal"``.
+    success : bool
+    parameters : dict
+        {name: value} of the parameter vector, SI units (k, c as used by the dynamics).
+    parameter_names : list of str
+        Order of the parameter vector.
+    design : dict
+        ``k`` [N/m], ``l0`` [m], ``d`` [m], ``k_leg`` [N/m].
+    sequence : list of str
+        Phase names of one (cyclic) stride.
+    durations : numpy.ndarray
+        (n,) phase durations [s].
+    stride_time, stride_length, speed : float
+        [s], [m], [m/s].
+    apex_height : float or None
+        [m].
+    scheme : dict
+        ``name``, ``degree`` of the collocation.
+    phases : list of PhaseRecord
+    touchdown_angles, liftoff_angles : dict
+        {leg: angle [rad]}.
+    initial_state : dict
+        ``phase`` (name) and ``x`` (numpy.ndarray) at t = 0.
+    path : pathlib.Path
+        The result directory.
+    """
+
+    problem: str
+    problem_file: str | None
+    model: str
+    success: bool
+    parameters: dict
+    parameter_names: list
+    design: dict
+    sequence: list
+    durations: np.ndarray
+    stride_time: float
+    stride_length: float
+    speed: float
+    apex_height: float | None
+    scheme: dict
+    phases: list = field(default_factory=list)
+    touchdown_angles: dict = field(default_factory=dict)
+    liftoff_angles: dict = field(default_factory=dict)
+    initial_state: dict = field(default_factory=dict)
+    path: Path | None = None
+
+    def parameter_vector(self) -> np.ndarray:
+        """(np,) base parameter vector in :attr:`parameter_names` order."""
+        return np.array([self.parameters[n] for n in self.parameter_names], float)
+
+    def model_parameters(self):
+        """The parameters as a ``SagittalParameters`` / ``CoronalParameters``."""
+        cls = SagittalParameters if self.model == "quadruped_sagittal" else CoronalParameters
+        return cls.from_vector(self.parameter_vector())
+
+    def virtual_leg_model(self):
+        """The model's phases and transitions (:class:`~spacegaits_ocp.models.virtual_leg.VirtualLegModel`)."""
+        return sagittal_model() if self.model == "quadruped_sagittal" else coronal_model()
+
+
+def load_result(result_dir) -> QuadrupedResultRecord:
+    """Read ``solution.json`` of a quadruped result directory.
+
+    Parameters
+    ----------
+    result_dir : str or pathlib.Path
+        A directory written by ``spacegaits solve problems/quadruped_*.toml`` (or
+        the ``solution.json`` file itself).
+
+    Returns
+    -------
+    QuadrupedResultRecord
+
+    Raises
+    ------
+    InputError
+        When the directory has no ``solution.json`` or it is not of format
+        :data:`SOLUTION_FORMAT`.
+    """
+    path = Path(result_dir)
+    file = path if path.suffix == ".json" else path / "solution.json"
+    if not file.is_file():
+        raise InputError(str(path), "solution.json", str(file),
+                         "a quadruped result directory (written by spacegaits solve)")
+    try:
+        data = json.loads(file.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise InputError(str(file), "JSON", str(err), "a solution.json written by spacegaits solve") from None
+    if not isinstance(data, dict) or data.get("format") != SOLUTION_FORMAT:
+        raise InputError(str(file), "format", data.get("format") if isinstance(data, dict) else None,
+                         repr(SOLUTION_FORMAT))
+    phases = []
+    for ph in data["phases"]:
+        phases.append(PhaseRecord(
+            name=ph["name"], t_start=float(ph["t_start"]), duration=float(ph["duration"]),
+            state_names=list(ph["state_names"]), input_names=list(ph["input_names"]),
+            stance_legs=list(ph["stance_legs"]), airborne_legs=list(ph["airborne_legs"]),
+            mesh_times=np.array(ph["mesh_times"], float), collocation_times=np.array(ph["collocation_times"], float),
+            X=np.array(ph["X"], float), Xc=np.array(ph["Xc"], float), U=np.array(ph["U"], float),
+            p=np.array(ph["p"], float), event=ph["event"], event_legs=list(ph["event_legs"])))
+    init = dict(data["initial_state"])
+    init["x"] = np.array(init["x"], float)
+    return QuadrupedResultRecord(
+        problem=data["problem"], problem_file=data.get("problem_file"), model=data["model"],
+        success=bool(data["success"]), parameters={k: float(v) for k, v in data["parameters"].items()},
+        parameter_names=list(data["parameter_names"]), design={k: float(v) for k, v in data["design"].items()},
+        sequence=list(data["sequence"]), durations=np.array(data["durations"], float),
+        stride_time=float(data["stride_time"]), stride_length=float(data["stride_length"]),
+        speed=float(data["speed"]), apex_height=None if data.get("apex_height") is None else float(data["apex_height"]),
+        scheme=dict(data["scheme"]), phases=phases,
+        touchdown_angles={k: float(v) for k, v in data["touchdown_angles"].items()},
+        liftoff_angles={k: float(v) for k, v in data["liftoff_angles"].items()},
+        initial_state=init, path=file.parent)
+
+
+def write_trajectory(table: dict, columns, path: Path) -> None:
+    names = [c for c, _, _ in columns]
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(names)
+        for i in range(table["t"].size):
+            w.writerow([table[c][i] if c == "phase" else f"{table[c][i]:.10g}" for c in names])
+
+
+# =========================================================================== Hildebrand
+def hildebrand_of_stride(ocp, res, strides: int = 4, samples: int = 4000) -> dict:
+    """Duty factors, phase relationship and gait class of the periodic stride.
+
+    The stride is sampled uniformly (``samples`` points), each leg's contact flag taken
+    from the phase containing the sample, tiled ``strides`` times
+    (:func:`~spacegaits_ocp.analysis.hildebrand.tile_periodic`) and classified.  The
+    sagittal legs are Hildebrand's ``hind`` (rear) and ``fore`` (front) feet, the coronal
+    ones ``left`` and ``right``.
+    """
+    T = float(np.sum(res.durations))
+    t = np.linspace(0.0, T, samples + 1)
+    ends = np.cumsum(res.durations)
+    j = np.minimum(np.searchsorted(ends, t, side="right"), len(ends) - 1)
+    feet = ("left", "right") if ocp.coronal else ("hind", "fore")
+    contacts = {}
+    for foot, leg in zip(feet, ocp.layout.legs):
+        contacts[foot] = np.array([1 if leg in ocp.phases[i].stance_legs else 0 for i in j])
+    rec = tile_periodic(t, contacts, None, repeats=strides)
+    out = classify(rec.t, rec.contacts).summary()
+    out["legs"] = dict(zip(feet, ocp.layout.legs))
+    out["sampling"] = f"{samples} samples per stride, {strides} strides tiled"
+    return out
+
+
+# =========================================================================== solution.json
+def solution_dict(prob, ocp, res, success: bool) -> dict:
+    """The content of ``solution.json`` (module docstring)."""
+    names = list(ocp.names)
+    p0 = res.phases[0].p
+    phases = []
+    touchdown, liftoff = {}, {}
+    for ph, v, tr in zip(ocp.phases, res.phases, ocp.transitions):
+        xe = v.X[:, -1]
+        out = ph.outputs(x=xe, xdot=np.zeros(ph.nx), u=v.U[:, -1], p=v.p)
+        for leg in tr.legs:
+            angle = float(out[f"leg_angle_{leg}"])
+            (touchdown if tr.event == "touchdown" else liftoff)[leg] = angle
+        phases.append({
+            "name": ph.name, "t_start": v.t_start, "duration": v.duration,
+            "state_names": list(ph.state_names), "input_names": list(ph.input_names),
+            "stance_legs": list(ph.stance_legs), "airborne_legs": list(ph.airborne_legs),
+            "mesh_times": v.mesh_times, "collocation_times": v.collocation_times,
+            "X": v.X, "Xc": v.Xc, "U": v.U, "p": v.p, "event": tr.event, "event_legs": list(tr.legs),
+        })
+    return json_safe({
+        "format": SOLUTION_FORMAT,
+        "schema_version": SCHEMA_VERSION,
+        "problem": prob.name,
+        "problem_file": str(prob.path) if prob.path else None,
+        "model": prob.model,
+        "success": success,
+        "parameters": dict(zip(names, p0)),
+        "parameter_names": names,
+        "design": {"k": float(p0[names.index("k")]), "l0": res.l0, "d": res.d, "k_leg": res.k},
+        "sequence": list(res.sequence),
+        "durations": res.durations,
+        "stride_time": res.stride_time,
+        "stride_length": res.stride_length,
+        "speed": res.speed,
+        "apex_height": res.apex_height,
+        "scheme": {"name": ocp.scheme.scheme, "degree": ocp.scheme.degree},
+        "phases": phases,
+        "touchdown_angles": touchdown,
+        "liftoff_angles": liftoff,
+        "initial_state": {"phase": res.phases[0].name, "x": res.phases[0].X[:, 0]},
+    })
+
+
+
+
+def summary_dict(rep: SolveResult, hildebrand: dict) -> dict:
+    """The content of ``summary.json``."""
+    prob, sol = rep.problem, rep.solution
+    ocp, res = sol.ocp, sol.result
+    p0 = res.phases[0].p
+    names = ocp.names
+    s = ocp.settings
+    design = {"k": res.k, "l0": res.l0, "d": res.d,
+              "modes": {v: prob["design"][f"{v}_mode"] for v in ("k", "l0", "d")},
+              "k_effective": float(p0[names.index("k")]), "c_effective": float(p0[names.index("c")]),
+              "relative_stiffness_r": res.k * res.l0 / (ocp.params.total_mass * ocp.value("gravity"))}
+    solver = {**sol.solver.to_dict(), "seed": prob["solver"]["seed"], "max_constraint_violation": res.max_violation}
+    return json_safe({
+        **summary_head(prob, rep.success, rep.reason),
+        "status": res.status,
+        "costs": res.costs,
+        "mean_abs_torque": res.mean_abs_torque,
+        "design": design,
+        "gait": {
+            "sequence": list(res.sequence),
+            "durations": res.durations,
+            "stride_length": res.stride_length,
+            "stride_time": res.stride_time,
+            "speed": res.speed,
+            "apex_height": res.apex_height,
+            "speed_constrained": s.speed is not None,
+            "apex_constrained": s.apex_height is not None,
+            "initial_state": dict(zip(ocp.phases[0].state_names, res.phases[0].X[:, 0])),
+        },
+        "environment": {"body": ocp.body.name, "gravity": ocp.value("gravity"),
+                        "slope_deg": float(np.degrees(ocp.value("incline"))),
+                        "escape_velocity": ocp.body.escape_velocity, "escape_limit": s.escape_limit,
+                        "soil": ocp.setup.soil},
+        "model_parameters": dict(zip(names, p0)),
+        "transcription": {"method": "collocation", "scheme": ocp.scheme.scheme, "degree": ocp.scheme.degree,
+                          "intervals_per_phase": sol.mesh_size,
+                          "intervals_initial": prob["transcription"]["intervals"]},
+        "solver": solver,
+        "checks": rep.checks.to_dict(),
+        "checks_per_phase": rep.checks.details.get("checks_per_phase", []),
+        "hildebrand": hildebrand,
+        "history": rep.history,
+        "starts": rep.starts,
+    })
+
+
+def write_results(rep: SolveResult, out: Path, plots: bool = True) -> dict:
+    """summary.json, trajectory.csv, solution.json and the plots of a quadruped solve; returns the
+    summary."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    sol = rep.solution
+    ocp, res = sol.ocp, sol.result
+    table = sol.sample()
+    columns = sol.columns()
+    write_trajectory(table, columns, out / "trajectory.csv")
+    hild = hildebrand_of_stride(ocp, res)
+    summary = summary_dict(rep, hild)
+    summary["trajectory_columns"] = [{"name": n, "unit": u, "meaning": m} for n, u, m in columns]
+    write_json(out / "solution.json", solution_dict(rep.problem, ocp, res, rep.success), indent=None)
+    files = ["summary.json", "trajectory.csv", "solution.json"]
+    if plots:
+        # matplotlib is imported only when plots are written
+        from spacegaits_ocp.plots.quadruped import write_quadruped_plots
+
+        files += [p.name for p in write_quadruped_plots(table, summary, ocp.layout, out)]
+    summary["files"] = files
+    write_json(out / "summary.json", summary)
+    return summary

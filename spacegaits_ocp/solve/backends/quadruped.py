@@ -1,0 +1,346 @@
+"""Back end of the quadruped's virtual-leg models (``model = "quadruped_sagittal"`` /
+``"quadruped_coronal"``, ``transcription.method = "collocation"``).
+
+:func:`quadruped_setup` turns a problem file into the transcription's settings and model
+parameters; the NLP is :class:`~spacegaits_ocp.transcription.quadruped_gait.QuadrupedGaitOCP`
+over the file's contact sequence; the guesses are its SLIP-like default and seeded
+variations; the checks are :func:`~spacegaits_ocp.solve.checks.quadruped.check_stride`; while
+the re-integration error exceeds ``checks.state_tolerance`` the failing phases' worst
+intervals are split (:func:`~spacegaits_ocp.transcription.mesh.refine`, up to
+``checks.max_intervals`` per phase).  The solution is a :class:`QuadrupedSolution`
+(``sample()`` gives the trajectory table of ``trajectory.csv``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from spacegaits_ocp.bodies import get_body
+from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.models.contact import Soil, linearise_ground
+from spacegaits_ocp.models.quadruped_coronal import CoronalParameters, coronal_model
+from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
+from spacegaits_ocp.solve.backends.base import Backend
+from spacegaits_ocp.solve.checks.quadruped import check_stride, phase_rhs
+from spacegaits_ocp.transcription.mesh import refine
+from spacegaits_ocp.transcription.quadruped_gait import QuadrupedGaitOCP, QuadrupedGaitSettings
+
+#: Named soils of ``environment.soil`` (``custom`` reads the ``[soil]`` table).  ``seed_demo``:
+#: the seed's impact demonstration (Fig. 9: K = 30000, B = 1.5 * 0.5 * K, Hertzian n = 3/2).
+NAMED_SOILS = {"seed_demo": {"K": 30000.0, "B": 0.75 * 30000.0, "n": 1.5}}
+
+
+@dataclass
+class QuadrupedSetup:
+    """A problem file turned into the transcription's inputs.
+
+    Attributes
+    ----------
+    settings : QuadrupedGaitSettings
+    params : SagittalParameters or CoronalParameters
+        Constants (k, l0, d as fixed or as the file's values).
+    soil : dict or None
+        ``K``, ``B``, ``n`` of the soil and its linearisation ``k_ground`` [N/m],
+        ``c_ground`` [N s/m], ``depth`` [m] under half the weight; None on rigid ground.
+    """
+
+    settings: object
+    params: object
+    soil: dict | None = None
+
+
+def quadruped_setup(prob) -> QuadrupedSetup:
+    """The :class:`QuadrupedGaitSettings` and parameters of a quadruped problem file."""
+    source = str(prob.path or "<problem>")
+    coronal = prob.model == "quadruped_coronal"
+    rb, ds, gt, env, act = prob["robot"], prob["design"], prob["gait"], prob["environment"], prob["actuators"]
+    tr, sv = prob["transcription"], prob["solver"]
+    body = get_body(env["body"], source=source, key="environment.body")
+    g = prob.gravity
+    common = dict(m=rb["body_mass"], m_l=rb["leg_mass"], l_l=rb["leg_com"], k=ds["k"], c=rb["damping"],
+                  g=g, mu=rb["friction"])
+    try:
+        if coronal:
+            params = CoronalParameters(I_x=rb["body_inertia"], I_lx=rb["leg_inertia"], l0_left=ds["l0"],
+                                       l0_right=ds["l0"], v=ds["d"], omega=math.radians(env["slope"]), **common)
+        else:
+            params = SagittalParameters(I=rb["body_inertia"], I_l=rb["leg_inertia"], l0_rear=ds["l0"],
+                                        l0_front=ds["l0"], d=ds["d"], phi=math.radians(env["slope"]), **common)
+    except InputError as err:
+        raise InputError(source, err.key, err.value, err.allowed) from None
+    soil = None
+    if env["soil"] != "rigid":
+        data = NAMED_SOILS[env["soil"]] if env["soil"] in NAMED_SOILS else dict(prob["soil"])
+        ground = Soil(K=data["K"], B=data["B"], n=data["n"])
+        lin = linearise_ground(ground, 0.5 * params.total_mass * g)
+        soil = dict(name=env["soil"], K=ground.K, B=ground.B, n=ground.n, k_ground=lin.k, c_ground=lin.c,
+                    depth=lin.depth)
+    intervals = tr["intervals"]
+    if tr["flight_intervals"] is not None:
+        phase_names = ("flight", "left_stance", "double_stance", "right_stance") if coronal else (
+            "flight", "rear_stance", "double_stance", "front_stance")
+        intervals = {n: (tr["flight_intervals"] if n == "flight" else tr["intervals"]) for n in phase_names}
+    modes = {v: ds[f"{v}_mode"] for v in ("k", "l0", "d")}
+    all_fixed = all(m == "fixed" for m in modes.values())
+    settings = QuadrupedGaitSettings(
+        phases=gt["sequence"] if isinstance(gt["sequence"], str) else tuple(gt["sequence"]),
+        model="coronal" if coronal else "sagittal",
+        body=body.name, gravity=env["gravity"], slope=None,
+        ground_compliance=None if soil is None else (soil["k_ground"], soil["c_ground"]),
+        fixed_design=tuple(v for v, m in modes.items() if m == "fixed"),
+        gamma=prob[""]["gamma"],
+        speed=gt["speed"], speed_bounds=(gt["speed_min"], gt["speed_max"]),
+        apex_height=gt["apex_height"], apex_phase=gt["apex_phase"],
+        apex_above_rest_length=(gt["apex_above_l0_min"], gt["apex_above_l0_max"]),
+        design="fixed" if all_fixed else "free",
+        stiffness_bounds=(ds["k_min"], ds["k_max"]), rest_length_bounds=(ds["l0_min"], ds["l0_max"]),
+        half_distance_bounds=(ds["d_min"], ds["d_max"]), design_start=(ds["k"], ds["l0"], ds["d"]),
+        cost=prob.cost, passive=act["passive"], torque_max=act["torque_max"], escape_limit=gt["escape_limit"],
+        clearance=gt["clearance"], symmetric=gt["symmetric"], intervals=intervals, scheme=tr["scheme"], degree=tr["degree"],
+        duration_bounds=(gt["duration_min"], gt["duration_max"]),
+        ipopt={"max_iter": sv["max_iter"], "tol": sv["tol"]},
+        # solver.compile ("auto" / "never") as for the biped, once the quadruped schema has the key
+        compile=sv["compile"],
+    )
+    seq = settings.sequence(coronal_model() if coronal else sagittal_model(), source, key="gait.sequence")
+    if gt["symmetric"]:
+        a, b = ("left_stance", "right_stance") if coronal else ("rear_stance", "front_stance")
+        swap = {a: b, b: a}
+        n = len(seq)
+        if n % 2 or any(swap.get(seq[j], seq[j]) != seq[j + n // 2] for j in range(n // 2)):
+            raise InputError(source, "gait.symmetric", True, "false, or a gait.sequence whose second half is "
+                             f"its first with the legs swapped (not {seq})")
+    return QuadrupedSetup(settings=settings, params=params, soil=soil)
+
+
+@dataclass
+class QuadrupedSolution:
+    """A solved quadruped stride.
+
+    Attributes
+    ----------
+    ocp : QuadrupedGaitOCP
+        The NLP it solves (layout, phases, model parameters).
+    result : QuadrupedGaitResult
+        The stride's numbers (durations, design, costs, per-phase trajectories).
+    solver : SolverInfo
+    """
+
+    ocp: object
+    result: object
+    solver: object
+
+    @property
+    def cost(self) -> str:
+        return self.result.cost_name
+
+    @property
+    def costs(self) -> dict:
+        return self.result.costs
+
+    @property
+    def design(self) -> dict:
+        """k [N/m], l0 [m], d [m] (d is v in the coronal plane)."""
+        return {"k": self.result.k, "l0": self.result.l0, "d": self.result.d}
+
+    @property
+    def stiffness(self) -> float:
+        return self.result.k
+
+    @property
+    def mesh_size(self) -> list[int]:
+        """Mesh intervals of each phase of the stride."""
+        return [len(st.fractions) for st in self.ocp.ocp.setups]
+
+    def columns(self) -> list[tuple[str, str, str]]:
+        """(name, unit, meaning) of the columns of :meth:`sample` (and trajectory.csv)."""
+        return trajectory_columns(self.ocp)
+
+    def sample(self, t=None) -> dict[str, np.ndarray]:
+        """The trajectory table: at every mesh and collocation point of every phase (t None) or
+        at stride times t [s] (states from each phase's collocation polynomials).
+
+        At a mesh point shared by two intervals the later interval's torque is used; the
+        phase end uses the last interval's.  xdot (for the ground reaction forces) comes from
+        the model's dynamics (:func:`~spacegaits_ocp.solve.checks.quadruped.phase_rhs`).
+        """
+        return trajectory_table(self.ocp, self.result, t)
+
+
+# ------------------------------------------------------------------ trajectory table
+def trajectory_columns(ocp) -> list[tuple[str, str, str]]:
+    """(name, unit, meaning) of the columns of ``trajectory.csv`` for the OCP's model."""
+    lay = ocp.layout
+    h, v, a, g = lay.horizontal, lay.vertical, lay.angle, lay.leg_angle
+    ang = "roll" if ocp.coronal else "pitch"
+    cols = [
+        ("t", "s", "time in the stride"),
+        ("phase", "-", "contact phase (" + ", ".join(lay.phases) + ")"),
+        (h, "m", "body CoM along the ground line" + (" (lateral)" if ocp.coronal else "")),
+        (v, "m", "body CoM normal to the ground line"),
+        (a, "rad", f"body {ang}, counter-clockwise positive"),
+        (f"{h}_dot", "m/s", f"rate of {h}"), (f"{v}_dot", "m/s", f"rate of {v}"),
+        (f"{a}_dot", "rad/s", f"rate of {a}"),
+    ]
+    for leg in lay.legs:
+        cols += [
+            (f"{g}_{leg}", "rad", (f"{leg} leg angle from the downward normal (state in flight, from the "
+             "geometry in stance)")),
+            (f"{g}_{leg}_dot", "rad/s", f"rate of {g}_{leg}"),
+            (f"contact_{leg}", "-", f"1 when the {leg} foot is on the ground"),
+            (f"leg_length_{leg}", "m", f"{leg} leg length (l0 in flight)"),
+            (f"leg_length_rate_{leg}", "m/s", f"rate of leg_length_{leg}"),
+            (f"tau_{leg}", "N m", f"{leg} hip torque on the leg"),
+            (f"leg_force_{leg}", "N", f"{leg} axial leg force k (l0 - l) - c ldot (0 in flight)"),
+            (f"grf_{leg}_{h}", "N", f"ground reaction force on the {leg} foot, along the ground"),
+            (f"grf_{leg}_{v}", "N", f"ground reaction force on the {leg} foot, normal"),
+            (f"foot_{leg}_{h}", "m", f"{leg} foot position"), (f"foot_{leg}_{v}", "m", ""),
+            (f"hip_{leg}_{h}", "m", f"{leg} hip position"), (f"hip_{leg}_{v}", "m", ""),
+            (f"hip_power_{leg}", "W", f"{leg} hip power tau (d{g}/dt - d{a}/dt)"),
+        ]
+    cols += [("com_" + h, "m", "system CoM (body and legs)"), ("com_" + v, "m", "")]
+    return cols
+
+
+def trajectory_table(ocp, res, t=None) -> dict[str, np.ndarray]:
+    """:meth:`QuadrupedSolution.sample` of the stride ``res`` of ``ocp``."""
+    lay = ocp.layout
+    h, v, a, g = lay.horizontal, lay.vertical, lay.angle, lay.leg_angle
+    names = [c for c, _, _ in trajectory_columns(ocp)]
+    rows: dict[str, list] = {n: [] for n in names}
+    massless = ocp.massless_legs
+    ends = np.cumsum([val.duration for val in res.phases])
+    where = None if t is None else np.minimum(np.searchsorted(ends, np.asarray(t, float), side="right"),
+                                              len(ends) - 1)
+    for j, (ph, val) in enumerate(zip(ocp.phases, res.phases)):
+        rhs = phase_rhs(ph, massless)
+        if t is None:
+            t_loc = np.r_[val.mesh_times, val.collocation_times]
+            X = np.hstack([val.X, val.Xc])
+            order = np.argsort(t_loc, kind="stable")
+            t_loc, X = t_loc[order], X[:, order]
+            keep = np.r_[True, np.diff(t_loc) > 1e-12]
+            t_loc, X = t_loc[keep], X[:, keep]
+        else:
+            t_loc = np.clip(np.asarray(t, float)[where == j] - val.t_start, 0.0, val.duration)
+            if t_loc.size == 0:
+                continue
+            X = ocp.scheme.interpolate(val.mesh_times, val.X, val.Xc, t_loc)
+        N = val.U.shape[1]
+        k = np.clip(np.searchsorted(val.mesh_times, t_loc + 1e-12, side="right") - 1, 0, N - 1)
+        U = val.U[:, k]
+        n = t_loc.size
+        P = np.tile(val.p[:, None], n)
+        xdot = np.array(rhs.map(n)(X, U, P))
+        out = ph.outputs.map(n)(x=X, xdot=xdot, u=U, p=P)
+        out = {key: np.array(o) for key, o in out.items()}
+        rows["t"] += list(val.t_start + t_loc)
+        rows["phase"] += [ph.name] * n
+        sn = list(ph.state_names)
+        for c in (h, v, a):
+            rows[c] += list(X[sn.index(c)])
+            rows[f"{c}_dot"] += list(X[sn.index(f"{c}_dot")])
+        for j, leg in enumerate(lay.legs):
+            rows[f"{g}_{leg}"] += list(out[f"leg_angle_{leg}"].ravel())
+            rows[f"{g}_{leg}_dot"] += list(out[f"leg_angle_rate_{leg}"].ravel())
+            rows[f"contact_{leg}"] += list(out[f"contact_{leg}"].ravel().astype(int))
+            rows[f"leg_length_{leg}"] += list(out[f"leg_length_{leg}"].ravel())
+            rows[f"leg_length_rate_{leg}"] += list(out[f"leg_length_rate_{leg}"].ravel())
+            rows[f"tau_{leg}"] += list(U[j])
+            rows[f"leg_force_{leg}"] += list(out[f"leg_force_{leg}"].ravel())
+            rows[f"grf_{leg}_{h}"] += list(out[f"grf_{leg}"][0])
+            rows[f"grf_{leg}_{v}"] += list(out[f"grf_{leg}"][1])
+            rows[f"foot_{leg}_{h}"] += list(out[f"foot_{leg}"][0])
+            rows[f"foot_{leg}_{v}"] += list(out[f"foot_{leg}"][1])
+            rows[f"hip_{leg}_{h}"] += list(out[f"hip_{leg}"][0])
+            rows[f"hip_{leg}_{v}"] += list(out[f"hip_{leg}"][1])
+            rows[f"hip_power_{leg}"] += list(out[f"hip_power_{leg}"].ravel())
+        rows["com_" + h] += list(out["com"][0])
+        rows["com_" + v] += list(out["com"][1])
+    return {k: np.array(vv) for k, vv in rows.items()}
+
+
+class Quadruped(Backend):
+    """The quadruped's periodic stride over a contact sequence."""
+
+    name = "quadruped"
+
+    def validate(self, problem) -> None:
+        quadruped_setup(problem)
+
+    def build(self, problem, mesh=None, cost=None) -> QuadrupedGaitOCP:
+        if cost not in (None, problem.cost):
+            raise ValueError("the quadruped back end solves the problem's own cost")
+        setup = quadruped_setup(problem)
+        settings = setup.settings if mesh is None else dataclasses.replace(setup.settings, fractions=mesh)
+        ocp = QuadrupedGaitOCP(settings, setup.params, source=str(problem.path or "<problem>"))
+        ocp.problem, ocp.cost, ocp.setup = problem, problem.cost, setup
+        return ocp
+
+    def search_mesh(self, problem):
+        n = problem["search"]["intervals"]
+        if not n:
+            return None
+        phases = quadruped_setup(problem).settings.sequence(
+            coronal_model() if problem.model == "quadruped_coronal" else sagittal_model())
+        return {j: np.full(n, 1.0 / n) for j in range(len(phases))}
+
+    def mesh_size(self, ocp) -> list[int]:
+        return [len(st.fractions) for st in ocp.ocp.setups]
+
+    def ipopt_options(self, ocp, warm):
+        return ocp.ipopt_options(warm=warm)
+
+    def expand(self, ocp) -> bool:
+        return False
+
+    def cold_guesses(self, ocp, starts, seed):
+        shapes = [ocp.default_shape()] + [ocp.random_shape(np.random.default_rng([seed, i]))
+                                          for i in range(1, starts)]
+        return [ocp.guess(s) for s in shapes]
+
+    def warm_guess(self, ocp, solution):
+        return ocp.guess_from_result(solution.result)
+
+    def extract(self, ocp, res, info):
+        return QuadrupedSolution(ocp=ocp, result=ocp.result(res), solver=info)
+
+    def check(self, problem, solution):
+        chk = problem["checks"]
+        tol = {k: chk[k] for k in ("state_tolerance", "energy_tolerance", "force_tolerance")}
+        return check_stride(solution.ocp, solution.result, tol)
+
+    def needs_refinement(self, problem, report) -> bool:
+        return not report.checks["reintegration"].passed
+
+    def refine(self, problem, solution, report):
+        """Split the intervals of the phases whose re-integration error is too large."""
+        chk = problem["checks"]
+        setups = solution.ocp.ocp.setups
+        fractions = {}
+        for j, (pp, loc) in enumerate(zip(report.refinement["per_phase"], report.refinement["local_error"])):
+            fr = np.asarray(setups[j].fractions, float)
+            if pp["reintegration_error"] > chk["state_tolerance"]:
+                new = refine(fr, loc, np.zeros(len(fr)), solution.ocp.scheme.degree, chk["state_tolerance"], np.inf,
+                             chk["max_intervals"], global_error=pp["reintegration_error"])
+                fr = fr if new is None else new
+            fractions[j] = fr
+        if all(len(fractions[j]) == len(setups[j].fractions) for j in fractions):
+            return None
+        return fractions
+
+    def describe(self, solution, report):
+        r = solution.result
+        return (f"intervals {solution.mesh_size}: {r.status}, {r.cost_name} = {r.cost:.6g}, k = {r.k:.1f} N/m, "
+                f"l0 = {r.l0:.4f} m, d = {r.d:.4f} m, re-integration error "
+                f"{report.checks['reintegration'].value:.2e}, "
+                + ("checks passed" if report.passed else "failed: " + ", ".join(report.failed())))
+
+    def history_entry(self, solution, res, report):
+        entry = super().history_entry(solution, res, report)
+        entry["intervals_per_phase"] = entry.pop("mesh")
+        return entry

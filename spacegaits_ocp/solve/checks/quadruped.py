@@ -1,0 +1,106 @@
+"""Physical checks of a solved quadruped stride (each a :class:`~spacegaits_ocp.solve.result.Check`).
+
+- ``reintegration``: every phase integrated independently (scipy DOP853, rtol 1e-11) with
+  the optimal piecewise-constant torques agrees with the collocated states (massless legs:
+  the body states, since an airborne massless leg's angle is placed, not integrated);
+- ``passive_energy``: with c = 0 and tau = 0 each phase conserves T + V from its start;
+- ``dense_leg_force``: the stance legs' axial force stays >= 0 on the dense re-integrated grid.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from spacegaits_ocp.simulate.reintegrate import integrate_passive, reintegrate
+from spacegaits_ocp.solve.result import Check, CheckReport
+
+
+def phase_rhs(ph, massless: bool):
+    """``rhs(x, u, p) -> xdot`` of a phase for integration.
+
+    The model's ``ode``, except for massless legs (``m_l = I_l = 0``) in a phase with an
+    airborne leg: there the airborne leg's rows of the mass matrix vanish (its angle is
+    placed, not integrated), so ``ode`` is singular.  Then the body's accelerations solve
+    the body rows ``M_bb qdd_b = Q_b - h_b`` exactly (``M`` has no body-leg coupling), and
+    the leg angle is given ``qdd = tau`` (its residual row reads ``0 = tau``) so that the
+    system stays regular; only the body states are physical in that case.
+    """
+    if not (massless and ph.airborne_legs):
+        return ph.ode
+    nq = ph.nq
+    x, u, p = ca.SX.sym("x", ph.nx), ca.SX.sym("u", ph.nu), ca.SX.sym("p", ph.np)
+    M = ph.mass_matrix(x, p)
+    r = ph.residual(x, ca.vertcat(x[nq:], ca.SX.zeros(nq)), u, p)[nq:]  # h - Q
+    mask = ca.diag(ca.DM([0.0, 0.0, 0.0] + [1.0] * (nq - 3)))
+    qdd = ca.solve(M + mask, -r)
+    return ca.Function(f"{ph.name}_body_rhs", [x, u, p], [ca.vertcat(x[nq:], qdd)], ["x", "u", "p"], ["xdot"])
+
+
+def body_rows(ph) -> np.ndarray:
+    """Indices of the body coordinates and their rates in a phase's state vector."""
+    nq = ph.nq
+    return np.r_[0:3, nq:nq + 3]
+
+
+def check_stride(ocp, res, tolerances: dict) -> CheckReport:
+    """Re-integrate every phase with its optimal torques, check passive energy and stance forces.
+
+    Parameters
+    ----------
+    ocp : QuadrupedGaitOCP
+    res : QuadrupedGaitResult
+    tolerances : dict
+        ``state_tolerance``, ``energy_tolerance``, ``force_tolerance`` (the problem's [checks]).
+    """
+    massless = ocp.massless_legs
+    W = ocp.weight
+    ic = ocp.names.index("c")
+    per_phase, local, worst_force = [], [], 0.0
+    worst_state, worst_energy = 0.0, 0.0
+    for ph, v in zip(ocp.phases, res.phases):
+        rhs = phase_rhs(ph, massless)
+        rows = body_rows(ph) if (massless and ph.airborne_legs) else np.arange(ph.nx)
+        ri = reintegrate(rhs, v.mesh_times, v.X, v.collocation_times, v.Xc, v.U, v.p)
+        if len(rows) < ph.nx:
+            # massless airborne leg: compare the body states (at the mesh points, integrating
+            # the whole phase from x(0); interval-local errors on the body rows)
+            glob = float(np.max(np.abs(ri.mesh_states[rows] - v.X[rows])))
+            loc = np.array([float(np.max(np.abs(ri.mesh_states[rows, k + 1] - v.X[rows, k + 1])))
+                            for k in range(v.U.shape[1])])
+        else:
+            glob, loc = ri.global_error, ri.local_error
+        if ph.stance_legs:  # axial force on the dense re-integrated grid
+            n = ri.x_dense.shape[1]
+            out = ph.liftoff.map(n)(x=ri.x_dense, p=np.tile(v.p[:, None], n))
+            for leg in ph.stance_legs:
+                worst_force = max(worst_force, float(-np.min(np.array(out[f"liftoff_{leg}"]).ravel())) / W)
+        # passive energy: c = 0, tau = 0 from the phase's collocated start
+        p0 = v.p.copy()
+        p0[ic] = 0.0
+        _, X = integrate_passive(rhs, v.X[:, 0], v.duration, ph.nu, p0, samples=50)
+        E = []
+        for x in X.T:
+            e = ph.energy(x=x, p=p0)
+            E.append(float(e["kinetic"]) + float(e["potential_gravity"]) + float(e["potential_spring"]))
+        E = np.array(E)
+        scale = max(abs(E[0]), 1e-12)
+        drift = float(np.max(np.abs(E - E[0])) / scale)
+        worst_state = max(worst_state, glob)
+        worst_energy = max(worst_energy, drift)
+        per_phase.append({"phase": v.prefix, "reintegration_error": glob, "passive_energy_drift": drift,
+                          "compared": "body states" if len(rows) < ph.nx else "all states"})
+        local.append(np.asarray(loc))
+    note = ("massless legs: airborne leg angles are placed, not integrated; body states compared"
+            if massless else "")
+    checks = {
+        "reintegration": Check("reintegration", worst_state, tolerances["state_tolerance"], "m, rad, m/s, rad/s",
+                               "DOP853 (rtol 1e-11) per phase with the optimal piecewise-constant torques; "
+                               + note),
+        "passive_energy": Check("passive_energy", worst_energy, tolerances["energy_tolerance"], "-",
+                                "relative drift of T + V, c = 0 and tau = 0, each phase from its start"),
+        "dense_leg_force": Check("dense_leg_force", worst_force, tolerances["force_tolerance"], "-",
+                                 "most negative axial stance force on the dense grid / weight"),
+    }
+    return CheckReport(checks=checks, refinement={"per_phase": per_phase, "local_error": local},
+                       details={"checks_per_phase": per_phase})

@@ -1,0 +1,189 @@
+"""The global design search over the leg stiffness k, with a certificate.
+
+A local multistart with k free lands in whichever basin its guesses lead to; the cost
+landscape over k has several (the tool's own fixed-k solves used to beat its k-free
+optimum).  With ``search.method = "profile"`` (the default for a free k) :func:`search_solve`
+
+1. solves a *profile*: the problem's own NLP (k free, every other design variable free) with
+   k held at each value of a grid (``search.points`` values, log or linear in
+   ``[search.k_low, search.k_high]``, default the file's bounds; k = 0 is its own point when
+   ``design.k_min = 0``), on the profile mesh (``search.intervals``, default the file's), by
+   two continuations (:func:`~spacegaits_ocp.solve.continuation.design_chain`): upwards, each
+   point from its lower neighbour and from the back end's default guess (all the file's cold
+   starts at the first point), and downwards from its upper neighbour; the lower of the two
+   optima is kept at each k;
+2. solves the joint problem (k free) on the profile mesh from the ``search.joint_starts`` best
+   local minima of the profile, and carries the best joint optimum to the file's mesh
+   through the driver (warm-started, refined, checked);
+3. writes a *certificate*: whether the joint optimum on the profile mesh is at or below every
+   successful profile point (within :data:`CERTIFICATE_TOLERANCE` relative).  When a profile
+   point is lower than every joint solve, that gait (k fixed there) is carried to the file's
+   mesh instead and reported, with a note: the reported optimum is never above a known
+   feasible point.
+
+Everything is deterministic for a given file and seed: the grid and the chains' order are
+fixed and the chains run whole in one process each (``workers`` run the two in parallel).
+
+Notation
+--------
+k_i       the profile grid [N/m], ascending; J_i the lowest objective found at k_i.
+J*_mesh   the best joint optimum on the profile mesh; J* the reported optimum on its final,
+          checked mesh (not comparable with J_i when the meshes differ).
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from spacegaits_ocp.solution import SolverInfo
+from spacegaits_ocp.solve.backends import backend_for
+from spacegaits_ocp.solve.backends.base import WARM
+from spacegaits_ocp.solve.continuation import design_chain
+from spacegaits_ocp.solve.driver import default_progress, local_solve
+
+#: The certificate holds when J*_mesh <= (1 + this) min_i J_i over the successful profile points.
+CERTIFICATE_TOLERANCE = 1e-3
+#: Smallest positive k of a log grid whose lower bound is 0, relative to its upper end.
+LOG_FLOOR = 1e-3
+
+
+def profile_grid(problem) -> np.ndarray:
+    """The profile's stiffness values [N/m], ascending (``[search]`` and ``[design]`` of the file)."""
+    ds, se = problem["design"], problem["search"]
+    lo = ds["k_min"] if se["k_low"] is None else se["k_low"]
+    hi = ds["k_max"] if se["k_high"] is None else se["k_high"]
+    lo, hi = max(lo, ds["k_min"]), min(hi, ds["k_max"])
+    n = se["points"]
+    if se["spacing"] == "linear":
+        return np.linspace(lo, hi, n)
+    zero = lo <= 0.0
+    start = max(lo, LOG_FLOOR * hi) if zero else lo
+    grid = np.geomspace(start, hi, n - 1 if zero else n)
+    return np.r_[0.0, grid] if zero else grid
+
+
+def searches(problem) -> bool:
+    """Whether :func:`search_solve` runs for this problem (a free k and ``search.method = "profile"``)."""
+    return "search" in problem.values and problem["search"]["method"] == "profile" \
+        and problem["design"]["k_mode"] == "free"
+
+
+def _local_minima(ks: np.ndarray, J: np.ndarray, ok: np.ndarray) -> list[int]:
+    """Indices of the successful profile points lower than their successful neighbours, lowest first."""
+    idx = [i for i in range(len(ks)) if ok[i]]
+    minima = []
+    for pos, i in enumerate(idx):
+        left = J[idx[pos - 1]] if pos > 0 else np.inf
+        right = J[idx[pos + 1]] if pos + 1 < len(idx) else np.inf
+        if J[i] <= left and J[i] <= right:
+            minima.append(i)
+    return sorted(minima, key=lambda i: J[i])
+
+
+def search_solve(problem, starts: int | None = None, workers: int | None = None, seed: int | None = None,
+                 also_from=(), progress=default_progress, backend=None):
+    """The design search of the module docstring; returns the driver's
+    :class:`~spacegaits_ocp.solve.result.SolveResult` of the reported optimum with ``search``
+    (profile, certificate) filled in.  ``also_from``: further solutions (e.g. optima of other
+    costs of the same problem) from which joint solves start beside the profile's minima."""
+    backend = backend or backend_for(problem)
+    backend.validate(problem)
+    s, se = problem["solver"], problem["search"]
+    starts = s["starts"] if starts is None else starts
+    seed = s["seed"] if seed is None else seed
+    workers = min(2, os.cpu_count() or 1) if workers is None else workers
+    block = backend.design_block
+    mesh = backend.search_mesh(problem)
+    ks = profile_grid(problem)
+    if progress:
+        progress(f"{problem.name}: design search over k, {len(ks)} points from {ks[0]:.4g} to {ks[-1]:.4g} N/m, "
+                 f"{'both chains in parallel' if workers > 1 else 'one process'}")
+    args_up = (backend.name, problem, mesh, block, list(ks), starts, 1, seed, None, "profile up")
+    args_down = (backend.name, problem, mesh, block, list(ks[::-1]), 1, 0, seed, None, "profile down")
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=2) as pool:
+            up_f, down_f = pool.submit(design_chain, *args_up), pool.submit(design_chain, *args_down)
+            up, down = up_f.result(), down_f.result()[::-1]
+    else:
+        up = design_chain(*args_up[:8], progress=progress, label="profile up")
+        down = design_chain(*args_down[:8], progress=progress, label="profile down")[::-1]
+    points = []
+    for u, d in zip(up, down):
+        pick = min((u, d), key=lambda p: (not p.success, p.objective))
+        points.append({"k": pick.value, "objective": pick.objective, "success": pick.success,
+                       "status": pick.result.status, "source": ("up " if pick is u else "down ") + pick.source,
+                       "up": u.objective if u.success else None, "down": d.objective if d.success else None,
+                       "_res": pick.result})
+    J = np.array([p["objective"] for p in points])
+    ok = np.array([p["success"] for p in points])
+    if progress:
+        progress("  profile: " + ", ".join(f"k {p['k']:.4g}: {p['objective']:.5g}" + ("" if p["success"] else " (failed)")
+                                          for p in points))
+
+    # Joint solves (k free) on the profile mesh from the best local minima of the profile.
+    ocp = backend.build(problem, mesh)
+    backend.ensure_solver(ocp, WARM)
+    candidates = _local_minima(ks, J, ok)[: se["joint_starts"]]
+    joint = []
+    starts_joint = [(f"profile k = {ks[i]:.6g}", points[i]["_res"].w) for i in candidates]
+    starts_joint += [(f"solution at k = {sol.design['k']:.6g}", backend.warm_guess(ocp, sol)) for sol in also_from]
+    for source, w0 in starts_joint:
+        res = ocp.nlp.solve(w0, solver=WARM)
+        joint.append({"from": source, "objective": res.f, "success": res.success, "status": res.status,
+                      "k": float(res.w[ocp.nlp.blocks[block].offset]), "_res": res})
+        if progress:
+            progress(f"  joint from {source}: {res.status}, objective {res.f:.6g} at k = {joint[-1]['k']:.6g}")
+    best_profile = min((p for p in points if p["success"]), key=lambda p: p["objective"], default=None)
+    best_joint = min((j for j in joint if j["success"]), key=lambda j: j["objective"], default=None)
+    notes = []
+    fixed_k = None
+    if best_joint is None or (best_profile is not None
+                              and best_profile["objective"] < best_joint["objective"] * (1 - CERTIFICATE_TOLERANCE)):
+        # A known feasible point is lower than every joint solve: report it (k held there).
+        start = best_profile
+        fixed_k = best_profile["k"] if best_profile is not None else None
+        if best_profile is not None:
+            notes.append(f"no joint solve reached the profile's best point (k = {fixed_k:.6g} N/m, "
+                         f"objective {best_profile['objective']:.6g} on the profile mesh): that gait is reported, "
+                         "with k held at that value")
+    else:
+        start = best_joint
+    res0 = start["_res"] if start is not None else points[int(np.argmin(J))]["_res"]
+    res0.blocks = ocp.nlp.blocks
+    sol0 = backend.extract(ocp, res0, SolverInfo(res0.status, res0.success, res0.iterations, res0.wall_time,
+                                                 res0.time_function_eval))
+    bounds = {block: (fixed_k, fixed_k)} if fixed_k is not None else None
+    result = local_solve(problem, starts=0, workers=1, seed=seed, warm=sol0, progress=progress, backend=backend,
+                         bounds=bounds)
+    joint_mesh = best_joint["objective"] if best_joint is not None else None
+    holds = bool(best_profile is None or (joint_mesh is not None
+                                          and joint_mesh <= best_profile["objective"] * (1 + CERTIFICATE_TOLERANCE)))
+    result.search = {
+        "method": "profile",
+        "block": block,
+        "grid": {"points": len(ks), "spacing": se["spacing"], "k_low": float(ks[ks > 0][0]) if np.any(ks > 0) else 0.0,
+                 "k_high": float(ks[-1]), "includes_zero": bool(ks[0] == 0.0)},
+        "profile_mesh": backend.mesh_size(ocp),
+        "profile": [{k: v for k, v in p.items() if not k.startswith("_")} for p in points],
+        "best_profile_point": None if best_profile is None else {
+            "k": best_profile["k"], "objective": best_profile["objective"]},
+        "joint": [{k: v for k, v in j.items() if not k.startswith("_")} for j in joint],
+        "certificate": {
+            "holds": holds,
+            "tolerance": CERTIFICATE_TOLERANCE,
+            "joint_objective_on_profile_mesh": joint_mesh,
+            "best_profile_objective": None if best_profile is None else best_profile["objective"],
+            "reported": "profile point (k held)" if fixed_k is not None else "joint optimum",
+            "statement": "the joint optimum on the profile mesh is at or below every successful profile point"
+                         if holds else "a profile point is lower than every joint solve (reported instead)",
+        },
+        "final_objective": float(result.nlp_result.f),
+    }
+    result.notes += notes
+    if progress:
+        progress(f"  certificate {'holds' if holds else 'does not hold'}: joint {joint_mesh}, best profile point "
+                 f"{None if best_profile is None else best_profile['objective']}")
+    return result
