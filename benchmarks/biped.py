@@ -1,10 +1,11 @@
 """Benchmark: build and solve each shipped biped problem (one start), the whole
 ``solve`` pipeline with mesh refinement and checks.
 
-Run: ``python benchmarks/biped.py [PROBLEM.toml ...] [--presolve P]`` (from the
-repository root).  Prints, per problem, the NLP build time, IPOPT iterations, IPOPT
-wall time and its function-evaluation share, the meshes solved, the whole command's
-wall and CPU time, and the cost.  ``--presolve P`` overrides the files'
+Run: ``python benchmarks/biped.py [PROBLEM ...] [--presolve P]`` (PROBLEM a file or a
+shipped problem's name; default every shipped free-collocation biped).  Prints, per
+problem, the NLP build time, IPOPT iterations, IPOPT wall time and its
+function-evaluation share, the meshes solved, the whole command's wall and CPU time, and
+the cost.  ``--presolve P`` overrides the files'
 ``transcription.presolve`` (the multistart on P intervals, then warm starts up to the
 file's mesh).
 """
@@ -14,24 +15,22 @@ from __future__ import annotations
 import argparse
 import os
 import time
-from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from spacegaits_ocp.models.biped import build_biped
 from spacegaits_ocp.problem import load
+from spacegaits_ocp.shipped import PROBLEM_DIR, resolve_problem
 from spacegaits_ocp.solve import solve_problem
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("problems", nargs="*", type=Path)
+    parser.add_argument("problems", nargs="*")
     parser.add_argument("--presolve", type=int, default=None, metavar="P")
     args = parser.parse_args(argv)
-    files = args.problems or sorted(
-        p for p in (ROOT / "problems").glob("biped_*.toml") if load(p)["transcription"]["method"] == "collocation")
+    files = [resolve_problem(a) for a in args.problems] or sorted(
+        p for p in PROBLEM_DIR.glob("biped_*.toml") if load(p)["transcription"]["method"] == "collocation")
     model = build_biped()
     print(f"{'problem':22s} {'ok':>3s} {'build s':>8s} {'iters':>6s} {'IPOPT s':>8s} {'f-eval %':>9s} "
           f"{'meshes':>14s} {'total s':>8s} {'CPU s':>6s}  cost")

@@ -1,7 +1,7 @@
-"""Benchmark: the HZD transcription on each shipped ``problems/biped_hzd_*.toml``.
+"""Benchmark: the HZD transcription on each shipped ``biped_hzd_*`` problem.
 
-Run: ``python benchmarks/hzd.py [--compile auto|never] [PROBLEM.toml ...]`` (from the
-repository root).  Prints, per problem, the whole solve of one start
+Run: ``python benchmarks/hzd.py [--compile auto|never] [PROBLEM ...]`` (PROBLEM a file or
+a shipped problem's name).  Prints, per problem, the whole solve of one start
 (:func:`spacegaits_ocp.solve_hzd.solve_hzd_problem` with ``starts=1``, the analytic guess:
 NLP build, IPOPT, extraction and checks) in wall and CPU time (``time.process_time``, less
 distorted by other processes), split into the build (kernels and NLP, IPOPT's solver object),
@@ -18,7 +18,6 @@ import argparse
 import os
 import sys
 import time
-from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
@@ -27,10 +26,9 @@ import numpy as np
 from spacegaits_ocp.models.biped import BipedParameters, build_biped
 from spacegaits_ocp.models.biped_hzd import build_biped_hzd
 from spacegaits_ocp.problem import load
+from spacegaits_ocp.shipped import PROBLEM_DIR, resolve_problem
 from spacegaits_ocp.solve_hzd import check_functions, solve_hzd_problem
 from spacegaits_ocp.transcription.hzd import hzd_kernels
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 def main(argv: list[str]) -> int:
@@ -38,7 +36,7 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--compile", choices=("auto", "never"), default="auto")
     ap.add_argument("problems", nargs="*")
     args = ap.parse_args(argv)
-    files = [Path(a) for a in args.problems] or sorted((ROOT / "problems").glob("biped_hzd_*.toml"))
+    files = [resolve_problem(a) for a in args.problems] or sorted(PROBLEM_DIR.glob("biped_hzd_*.toml"))
     t0, c0 = time.perf_counter(), time.process_time()
     model = build_biped()
     hzd = {}

@@ -29,6 +29,7 @@ import time
 from pathlib import Path
 
 from spacegaits_ocp.compare import SEED_TABLE_II
+from spacegaits_ocp.shipped import problem_path
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = [(c, k) for c in ("J1", "J2", "J3") for k in ("k0", "kfree")]
@@ -66,7 +67,7 @@ def run(results: Path, steps: int, progress=print) -> list[dict]:
             progress(f"{cost} {k}: simulating the free-collocation optimum")
             row["free"]["simulation"] = _sim_cells(simulate_result_dir(
                 free_dir, steps=steps, out=results / "transcriptions" / f"free_{cost}_{k}", progress=progress))
-        prob = load(ROOT / "problems" / f"biped_hzd_{cost}_{k}.toml")
+        prob = load(problem_path(f"biped_hzd_{cost}_{k}"))
         t0 = time.perf_counter()
         report = solve_hzd_problem(prob, progress=progress)
         s = write_hzd_results(report, hzd_dir)
@@ -80,7 +81,7 @@ def run(results: Path, steps: int, progress=print) -> list[dict]:
             # The free collocation contains every HZD gait: started from this one, it must do
             # at least as well (the shipped free optimum is then a worse local optimum).
             progress(f"{cost} {k}: HZD below the free optimum; free collocation from the HZD optimum")
-            free = solve_problem(load(ROOT / "problems" / f"biped_{cost}_{k}.toml"), starts=1,
+            free = solve_problem(load(problem_path(f"biped_{cost}_{k}")), starts=1,
                                  warm=report.solution, progress=progress)
             row["free"]["from_hzd"] = {"cost_value": free.solution.costs[cost], "k": free.solution.stiffness,
                                        "success": free.success}

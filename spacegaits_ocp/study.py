@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.shipped import resolve_problem
 from spacegaits_ocp.transcription.biped_gait import fixed_pose as fixed_pose_of
 
 COSTS = ("J1", "J2", "J3")
@@ -622,8 +623,8 @@ def fig2_hzd_chain(cost: str, results: str, grid=FIG2_HZD_STIFFNESS, changes: di
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     t0 = time.perf_counter()
     changes = dict(changes or {})
-    base = problem_file.load(FIG2_HZD_PROBLEMS[cost])
-    joint_prob = problem_file.load(FIG2_HZD_JOINT[cost])
+    base = problem_file.load(resolve_problem(FIG2_HZD_PROBLEMS[cost]))
+    joint_prob = problem_file.load(resolve_problem(FIG2_HZD_JOINT[cost]))
     if changes:
         base, joint_prob = base.with_changes(changes), joint_prob.with_changes(changes)
     model = build_biped()
@@ -749,7 +750,7 @@ def _warm_hzd_kernels(progress) -> None:
     from spacegaits_ocp.models.biped_hzd import build_biped_hzd
     from spacegaits_ocp.transcription.hzd import hzd_kernels
 
-    prob = problem_file.load(FIG2_HZD_PROBLEMS["J1"])
+    prob = problem_file.load(resolve_problem(FIG2_HZD_PROBLEMS["J1"]))
     if prob["solver"]["compile"] != "auto":
         return
     model = build_biped()
@@ -764,7 +765,7 @@ def fig2_base():
     """The free-collocation Fig. 2 base problem: :data:`FIG2_PROBLEM` with :data:`FIG2_CHANGES`."""
     from spacegaits_ocp import problem as problem_file
 
-    return problem_file.load(FIG2_PROBLEM).with_changes(FIG2_CHANGES)
+    return problem_file.load(resolve_problem(FIG2_PROBLEM)).with_changes(FIG2_CHANGES)
 
 
 @dataclass
@@ -983,7 +984,7 @@ def fig2_cross_check(results: Path, points: list[GammaPoint]) -> str | None:
     path = Path(results) / "fig2.csv"
     if not path.is_file():
         return None
-    g = problem_file.load(FIG2_PROBLEM)[""]["gamma"]
+    g = problem_file.load(resolve_problem(FIG2_PROBLEM))[""]["gamma"]
     here = [p for p in points if abs(p.gamma - g) < 1e-12 and p.success]
     rows = [r for r in read_rows(path) if r["cost"] == "J3" and r["success"] and isinstance(r["J"], float)]
     if not here or not rows:
@@ -1008,7 +1009,7 @@ def run_gamma(results: Path, solve: bool = True, progress=print, values=GAMMA_VA
     from spacegaits_ocp.plots.study import plot_gamma
 
     results = Path(results)
-    base = problem_file.load(GAMMA_PROBLEM)
+    base = problem_file.load(resolve_problem(GAMMA_PROBLEM))
     order = sorted(values)
     case_dir = {g: results / "gamma_cases" / f"gamma={g:g}" for g in order}
     final: dict[float, StudyCase] = {}
@@ -1170,7 +1171,7 @@ def run_pose(results: Path, solve: bool = True, progress=print, changes: dict | 
     summaries = {}
     angle = None
     for cost, file in POSE_PROBLEMS.items():
-        prob = problem_file.load(file)
+        prob = problem_file.load(resolve_problem(file))
         if changes:
             prob = prob.with_changes(changes)
         angle = prob["gait"]["pose_angle"]

@@ -6,11 +6,14 @@ from pathlib import Path
 
 import pytest
 
+from spacegaits_ocp import shipped
+
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 sys.path.insert(0, str(Path(__file__).parent))
 
 ROOT = Path(__file__).resolve().parent.parent
-PROBLEM_DIR = ROOT / "problems"
+#: The shipped problem files (package data; ``problems/`` at the root is a symlink to it).
+PROBLEM_DIR = shipped.PROBLEM_DIR
 
 _SOLVED: dict = {}
 

@@ -14,6 +14,7 @@ from pathlib import Path
 from spacegaits_ocp import problem as problem_file
 from spacegaits_ocp.commands.solve import add_solver_arguments
 from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.shipped import resolve_problem
 
 COSTS = ("J1", "J2", "J3")
 STIFFNESS = ("zero", "free")
@@ -30,7 +31,8 @@ def _list(text: str, allowed: tuple[str, ...], option: str) -> tuple[str, ...]:
 def register(subparsers) -> None:
     parser = subparsers.add_parser("compare", help="Table II: each cost at k = 0 and k free",
                                    description=__doc__.splitlines()[0])
-    parser.add_argument("problem", metavar="PROBLEM.toml")
+    parser.add_argument("problem", metavar="PROBLEM",
+                        help="a problem file, or the name of a shipped problem (see spacegaits list)")
     parser.add_argument("--costs", default="J1,J2,J3", help="costs to optimise (default J1,J2,J3)")
     parser.add_argument("--stiffness", default="zero,free", help="stiffness cases (default zero,free)")
     parser.add_argument("--out", metavar="DIR", default=None, help="output directory (default results/<model>/)")
@@ -42,7 +44,7 @@ def run(args) -> int:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     costs = _list(args.costs, COSTS, "--costs")
     stiffness = _list(args.stiffness, STIFFNESS, "--stiffness")
-    base = problem_file.load(args.problem)
+    base = problem_file.load(resolve_problem(args.problem))
     if base.model != "biped":  # the quadruped's Table 4: python -m spacegaits_ocp.quadruped_table
         from spacegaits_ocp.errors import InputError
 

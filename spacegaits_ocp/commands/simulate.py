@@ -28,6 +28,7 @@ from pathlib import Path
 
 from spacegaits_ocp.commands.arguments import int_at_least
 from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.shipped import resolve_terrain
 
 SOURCE = "command line"
 
@@ -39,8 +40,9 @@ def register(subparsers) -> None:
     p.add_argument("result_dir", metavar="RESULT_DIR", help="a directory written by spacegaits solve")
     p.add_argument("--strides", type=int_at_least("--strides", 1), default=65,
                    help="strides (steps for the biped) to simulate (default 65, the seed's)")
-    p.add_argument("--terrain", metavar="FILE", default=None,
-                   help="terrain file (TOML, see terrains/); default the optimiser's flat rigid ground")
+    p.add_argument("--terrain", metavar="TERRAIN", default=None,
+                   help="terrain file (TOML), or the name of a shipped terrain (see spacegaits list --terrains); "
+                        "default the optimiser's flat rigid ground")
     p.add_argument("--out", metavar="DIR", default=None, help="output directory (default RESULT_DIR/simulation/)")
     p.add_argument("--no-return-map", action="store_true",
                    help="skip the return-map multipliers (about two dozen one-stride runs)")
@@ -92,11 +94,12 @@ def run(args) -> int:
     if not model.startswith("quadruped"):
         raise InputError(str(result_dir / "summary.json"), "model", model,
                          "'biped', 'quadruped_sagittal' or 'quadruped_coronal'")
-    terrain = None
+    terrain = terrain_file = None
     if args.terrain is not None:
         from spacegaits_ocp.terrain.files import load_terrain
 
-        terrain = load_terrain(args.terrain)
+        terrain_file = str(resolve_terrain(args.terrain))  # as given, or the shipped file it names
+        terrain = load_terrain(terrain_file)
     if args.pd_frequency is not None and not args.pd_frequency > 0:
         raise InputError(SOURCE, "--pd-frequency", args.pd_frequency, "a frequency > 0 rad/s")
     from spacegaits_ocp.simulate.quadruped_hybrid import SimulationSettings
@@ -117,7 +120,7 @@ def run(args) -> int:
     if not record.success:
         res.notes.insert(0, "the stored gait is not a successful solve (its summary.json says success: false)")
     summary = write_simulation(res, reference, out, extra={"result_dir": str(result_dir),
-                                                           "terrain_file": args.terrain,
+                                                           "terrain_file": terrain_file,
                                                            "gait_success": bool(record.success)},
                                plots=not args.no_plots)
     df = summary.get("duty_factor") or {}

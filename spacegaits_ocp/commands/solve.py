@@ -14,6 +14,7 @@ from pathlib import Path
 
 from spacegaits_ocp import problem as problem_file
 from spacegaits_ocp.commands.arguments import int_at_least
+from spacegaits_ocp.shipped import resolve_problem
 
 #: The module and function that solve and write a problem, by (model family, transcription
 #: method); each returns a :class:`~spacegaits_ocp.outputs.SolveOutcome`.  The family is the
@@ -54,7 +55,8 @@ def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
 def register(subparsers) -> None:
     parser = subparsers.add_parser("solve", help="solve a problem file (best of N starts)",
                                    description=__doc__.splitlines()[0])
-    parser.add_argument("problem", metavar="PROBLEM.toml")
+    parser.add_argument("problem", metavar="PROBLEM",
+                        help="a problem file, or the name of a shipped problem (see spacegaits list)")
     parser.add_argument("--out", metavar="DIR", default=None,
                         help="output directory (default results/<name>/)")
     add_solver_arguments(parser)
@@ -63,7 +65,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    prob = problem_file.load(args.problem)
+    prob = problem_file.load(resolve_problem(args.problem))
     solve_and_write = backend(prob)
     from spacegaits_ocp.solve import default_progress
 

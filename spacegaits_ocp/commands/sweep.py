@@ -15,12 +15,14 @@ from pathlib import Path
 from spacegaits_ocp import problem as problem_file
 from spacegaits_ocp.commands.arguments import int_at_least
 from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.shipped import resolve_problem
 
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("sweep", help="parameter study: one solve per combination of values",
                                    description=__doc__.splitlines()[0])
-    parser.add_argument("problem", metavar="PROBLEM.toml")
+    parser.add_argument("problem", metavar="PROBLEM",
+                        help="a problem file, or the name of a shipped problem (see spacegaits list)")
     parser.add_argument("--set", dest="settings", action="append", metavar="KEY=V1,V2,..", default=[],
                         help="a problem key (table.key) and its values, or KEY=START:STOP:COUNT; repeat "
                              "for a grid")
@@ -44,7 +46,7 @@ def run(args) -> int:
     from spacegaits_ocp.solve import default_progress
     from spacegaits_ocp.sweep import EXECUTORS, parse_setting, run_sweep
 
-    base = problem_file.load(args.problem)
+    base = problem_file.load(resolve_problem(args.problem))
     if not args.settings:
         raise InputError("command line", "--set", "(none)", "at least one --set KEY=V1,V2,..")
     if args.executor not in EXECUTORS:
