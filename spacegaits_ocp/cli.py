@@ -25,6 +25,7 @@ COMMAND_MODULES = [
     "terrain",
     "bodies",
     "list",
+    "init",
 ]
 
 
