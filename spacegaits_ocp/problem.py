@@ -90,7 +90,7 @@ SEARCH_TABLE: dict[str, Key] = {
     "joint_starts": Key(int, 2, doc="profile: joint solves (k free) from the lowest local minima of the profile",
                         lo=1, hi=20),
     "intervals": Key(int, 0, doc="profile: mesh intervals (per phase) of the profile and the joint solves that "
-                     "follow it (0: transcription.intervals)", lo=0, hi=2000),
+                     "follow it (0: transcription.intervals; HZD has one quadrature)", lo=0, hi=2000),
 }
 
 

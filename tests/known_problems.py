@@ -98,3 +98,98 @@ def min_time_bang_bang(scheme: str, degree: int, N: int, mass: float = 1.0, dist
     exact = 2 * np.sqrt(mass * distance / force)
     return KnownSolution(objective=res.f, exact=exact, duration=float(res.block("T")[0, 0]),
                          exact_duration=exact, X=res.block("cart.Xc"), U=res.block("cart.U"), grid=grid)
+
+
+# ----------------------------------------------------------------------------- two basins in k
+class TwoBasinSolution:
+    """The solution type of :class:`TwoBasinBackend` (costs, design, solver, sample)."""
+
+    def __init__(self, k: float, x: float, f: float, info, cost: str = "J1"):
+        self.k, self.x, self.cost, self.solver = k, x, cost, info
+        self.costs = {cost: f}
+        self.design = {"k": k}
+        self.mesh_size = 1
+
+    def sample(self, t=None) -> dict:
+        return {"t": np.zeros(1), "x": np.array([self.x])}
+
+
+class TwoBasinBackend:
+    """A known-answer problem for the design search: minimise over (k, x)
+
+        f(k, x) = (k - 1)^2 (k - 4)^2 / 4 - k / 4 + (x - k)^2 + 2,
+
+    whose two basins in k have their minima at k = 1.0590 (f = 1.7428, the worse) and k = 4.0527
+    (f = 0.9933, the better); the default guess k = 0.5 leads a local solve into the worse one.
+    """
+
+    name = "two-basin"
+    design_block = "k"
+
+    @staticmethod
+    def minima() -> list[tuple[float, float]]:
+        """(k, f) of the two basins' minima (x = k there), worse first, by a dense scan."""
+        k = np.linspace(0.0, 5.0, 500001)
+        f = (k - 1) ** 2 * (k - 4) ** 2 / 4 - k / 4 + 2
+        out = [(float(k[m][np.argmin(f[m])]), float(f[m].min())) for m in (k < 2.5, k >= 2.5)]
+        return sorted(out, key=lambda kf: -kf[1])
+
+    def validate(self, problem) -> None:
+        pass
+
+    def build(self, problem, mesh=None, cost=None):
+        from types import SimpleNamespace
+
+        nlp = NLP()
+        ds = problem["design"]
+        k = nlp.variable("k", 1, ds["k_min"], ds["k_max"], ds["k"])
+        x = nlp.variable("x", 1, init=0.0)
+        nlp.constraint("x.range", x, -10.0, 10.0)
+        nlp.minimize((k - 1) ** 2 * (k - 4) ** 2 / 4 - k / 4 + (x - k) ** 2 + 2)
+        return SimpleNamespace(nlp=nlp, problem=problem, cost=cost or problem.cost, fractions=np.ones(1))
+
+    def search_mesh(self, problem):
+        return None
+
+    def mesh_ladder(self, problem):
+        return []
+
+    def initial_mesh(self, problem):
+        return None
+
+    def mesh_size(self, ocp):
+        return 1
+
+    def ensure_solver(self, ocp, name):
+        if name in ocp.nlp._solvers:
+            return 0.0
+        return ocp.nlp.build_solver({"tol": 1e-10}, expand=True, name=name)
+
+    def cold_guesses(self, ocp, starts, seed):
+        return [ocp.nlp.vector({"k": 0.5, "x": 0.5})] * starts
+
+    def warm_guess(self, ocp, solution):
+        return ocp.nlp.vector({"k": solution.k, "x": solution.x})
+
+    def extract(self, ocp, res, info):
+        return TwoBasinSolution(float(res.block("k")[0, 0]), float(res.block("x")[0, 0]), res.f, info, ocp.cost)
+
+    def check(self, problem, solution):
+        from spacegaits_ocp.solve.result import CheckReport
+
+        return CheckReport(checks={})
+
+    def needs_refinement(self, problem, report):
+        return False
+
+    def max_refinements(self, problem):
+        return 0
+
+    def warm_start_cost(self, problem):
+        return None
+
+    def describe(self, solution, report):
+        return f"f = {solution.costs[solution.cost]:.6g} at k = {solution.k:.6g}"
+
+    def history_entry(self, solution, res, report):
+        return {"objective": res.f}

@@ -11,7 +11,7 @@ import numpy as np
 
 from spacegaits_ocp.analysis.gait_metrics import biped_metrics
 from spacegaits_ocp.analysis.hildebrand import classify
-from spacegaits_ocp.records.common import json_safe, summary_head, write_json
+from spacegaits_ocp.records.common import json_safe, solve_extras, summary_head, write_json, write_search_plot
 from spacegaits_ocp.solution import Solution
 from spacegaits_ocp.solve.result import SolveResult
 
@@ -117,6 +117,7 @@ def summary_dict(report: SolveResult) -> dict:
         "hildebrand": hildebrand_of_biped(sol),
         "history": report.history,
         "starts": report.starts,
+        **solve_extras(report),
     })
 
 
@@ -131,6 +132,7 @@ def write_results(report: SolveResult, out_dir: Path, plots: bool = True) -> dic
         from spacegaits_ocp.plots.biped import write_biped_plots
 
         files += [p.name for p in write_biped_plots(table, summary, out_dir)]
+        files += write_search_plot(report, out_dir)
     summary["files"] = files
     write_json(out_dir / "summary.json", summary)
     return summary

@@ -43,3 +43,36 @@ def write_json(path: Path, data: dict, indent: int | None = 2) -> None:
 def read_summary(result_dir) -> dict:
     """summary.json of a result directory (any schema version)."""
     return json.loads((Path(result_dir) / "summary.json").read_text(encoding="utf-8"))
+
+
+def solve_extras(result) -> dict:
+    """What every back end's summary.json adds after its own keys: ``active_constraints`` (the
+    problem-file values whose bounds hold the optimum, with d cost / d value from the
+    multipliers, and the active constraint groups by NLP name), ``search`` (the design search's
+    profile and certificate, when one ran) and ``notes``."""
+    out = {}
+    res, ocp = result.nlp_result, result.ocp
+    if res is not None and ocp is not None:
+        out["active_constraints"] = {
+            "by_key": [e for e in ocp.nlp.sensitivities(res) if e["active_rows"]],
+            "groups": ocp.nlp.active_groups(res),
+            "meaning": "d_cost_d_value: first-order change of the minimised cost per unit of the problem-file "
+                       "value (from IPOPT's multipliers, summed over the mesh); a row is active where its "
+                       "multiplier exceeds 1e-6 of the largest",
+        }
+    if result.search is not None:
+        out["search"] = result.search
+    if result.notes:
+        out["notes"] = list(result.notes)
+    return out
+
+
+def write_search_plot(result, out_dir: Path) -> list[str]:
+    """``profile.png`` of a design search (none without one); returns the file names written."""
+    if result.search is None:
+        return []
+    # matplotlib is imported only when plots are written
+    from spacegaits_ocp.plots.search import plot_profile
+
+    reported = {"k": result.solution.design["k"], "objective": result.search["final_objective"]}
+    return [plot_profile(result.search, reported, result.problem.cost, Path(out_dir) / "profile.png").name]

@@ -59,7 +59,14 @@ from spacegaits_ocp.analysis.hildebrand import classify, tile_periodic
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.quadruped_coronal import CoronalParameters, coronal_model
 from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
-from spacegaits_ocp.records.common import SCHEMA_VERSION, json_safe, summary_head, write_json
+from spacegaits_ocp.records.common import (
+    SCHEMA_VERSION,
+    json_safe,
+    solve_extras,
+    summary_head,
+    write_json,
+    write_search_plot,
+)
 from spacegaits_ocp.solve.result import SolveResult
 
 SOLUTION_FORMAT = "spacegaits-quadruped-solution/1"
@@ -366,6 +373,7 @@ def summary_dict(rep: SolveResult, hildebrand: dict) -> dict:
         "hildebrand": hildebrand,
         "history": rep.history,
         "starts": rep.starts,
+        **solve_extras(rep),
     })
 
 
@@ -389,6 +397,7 @@ def write_results(rep: SolveResult, out: Path, plots: bool = True) -> dict:
         from spacegaits_ocp.plots.quadruped import write_quadruped_plots
 
         files += [p.name for p in write_quadruped_plots(table, summary, ocp.layout, out)]
+        files += write_search_plot(rep, out)
     summary["files"] = files
     write_json(out / "summary.json", summary)
     return summary

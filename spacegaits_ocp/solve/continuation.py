@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from spacegaits_ocp.solution import SolverInfo
 from spacegaits_ocp.solve.backends import backend_named
 from spacegaits_ocp.solve.backends.base import COLD, WARM
 from spacegaits_ocp.solve.driver import best_index, local_solve
@@ -63,7 +64,7 @@ class ChainPoint:
 
 
 def design_chain(backend_name: str, problem, mesh, block: str, values, cold_first: int, cold_rest: int,
-                 seed: int, progress=None, label: str = "") -> list[ChainPoint]:
+                 seed: int, progress=None, label: str = "", pre_cost: str | None = None) -> list[ChainPoint]:
     """Hold ``block`` (a scalar design variable of the problem's NLP) at each of ``values`` in
     turn and solve, each point from the predecessor's optimum and from cold starts
     (``cold_first`` of the back end's guesses at the first point, ``cold_rest`` at the others).
@@ -89,18 +90,40 @@ def design_chain(backend_name: str, problem, mesh, block: str, values, cold_firs
         One line per point.
     label : str
         Prefix of the progress lines (e.g. ``"profile up"``).
+    pre_cost : str, optional
+        A cost (the problem's warm-start cost, e.g. J1 for J2) whose own chain runs alongside:
+        at each point its optimum (from its predecessor and the cold starts) is one more start
+        of the problem's cost, and the problem's own cold starts are used at the first point only.
     """
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     backend = backend_named(backend_name)
     ocp = backend.build(problem, mesh)
+    pre = backend.build(problem, mesh, cost=pre_cost) if pre_cost else None
     lo0, hi0 = (b.copy() for b in (ocp.nlp.blocks[block].lb, ocp.nlp.blocks[block].ub))
     cold_all = backend.cold_guesses(ocp, max(cold_first, cold_rest, 1), seed)
-    for name in (COLD, WARM):
-        backend.ensure_solver(ocp, name)
+    cold_pre = backend.cold_guesses(pre, max(cold_first, cold_rest, 1), seed) if pre else []
+    for nlp_owner in (ocp, pre) if pre else (ocp,):
+        for name in (COLD, WARM):
+            backend.ensure_solver(nlp_owner, name)
     out: list[ChainPoint] = []
+    pre_last = None
     for i, v in enumerate(values):
+        n_cold = cold_first if i == 0 else cold_rest
+        jobs = []
+        if pre is not None:
+            pre.nlp.set_bounds(block, v, v)
+            pre_jobs = [(w, COLD) for w in cold_pre[:n_cold]]
+            if pre_last is not None:
+                pre_jobs.append((_with_value(pre, pre_last, block, v), WARM))
+            pre_res = [pre.nlp.solve(w0, solver=name) for w0, name in pre_jobs]
+            pre_last = pre_res[best_index(pre_res)]
+            pre_last.blocks = pre.nlp.blocks
+            sol = backend.extract(pre, pre_last, SolverInfo(pre_last.status, pre_last.success, pre_last.iterations,
+                                                            pre_last.wall_time, pre_last.time_function_eval))
+            jobs.append((f"from {pre_cost}", backend.warm_guess(ocp, sol), WARM))
+            n_cold = cold_first if i == 0 else 0
         ocp.nlp.set_bounds(block, v, v)
-        jobs = [(f"cold {j}", w, COLD) for j, w in enumerate(cold_all[: cold_first if i == 0 else cold_rest])]
+        jobs += [(f"cold {j}", w, COLD) for j, w in enumerate(cold_all[:n_cold])]
         if out:
             jobs.append(("continuation", _with_value(ocp, out[-1].result, block, v), WARM))
         results = [ocp.nlp.solve(w0, solver=name) for _, w0, name in jobs]
@@ -113,6 +136,8 @@ def design_chain(backend_name: str, problem, mesh, block: str, values, cold_firs
         if progress:
             progress(f"  {label} {block} = {v:.6g}: {res.status}, objective {res.f:.6g} ({jobs[b][0]})")
     ocp.nlp.set_bounds(block, lo0, hi0)
+    if pre is not None:
+        pre.nlp.set_bounds(block, lo0, hi0)
     return out
 
 

@@ -65,6 +65,11 @@ def profile_grid(problem) -> np.ndarray:
     return np.r_[0.0, grid] if zero else grid
 
 
+def _bounds_of(problem, block: str) -> tuple[float, float]:
+    """The file's bounds of the design block (k: design.k_min, design.k_max)."""
+    return problem["design"][f"{block}_min"], problem["design"][f"{block}_max"]
+
+
 def searches(problem) -> bool:
     """Whether :func:`search_solve` runs for this problem (a free k and ``search.method = "profile"``)."""
     return "search" in problem.values and problem["search"]["method"] == "profile" \
@@ -83,12 +88,30 @@ def _local_minima(ks: np.ndarray, J: np.ndarray, ok: np.ndarray) -> list[int]:
     return sorted(minima, key=lambda i: J[i])
 
 
+def _chains(backend, problem, mesh, block, ks, starts, seed, workers, progress, local):
+    """The upward and downward profile chains (in two worker processes when ``workers`` > 1) and,
+    meanwhile, ``local()`` in this process; returns (up, down, local's value), down in grid order."""
+    pre = backend.warm_start_cost(problem)
+    args_up = (backend.name, problem, mesh, block, list(ks), starts, 1, seed)
+    args_down = (backend.name, problem, mesh, block, list(ks[::-1]), 1, 1, seed)
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=2) as pool:
+            up_f = pool.submit(design_chain, *args_up, None, "profile up", pre)
+            down_f = pool.submit(design_chain, *args_down, None, "profile down", pre)
+            loc = local()
+            return up_f.result(), down_f.result()[::-1], loc
+    up = design_chain(*args_up, progress=progress, label="profile up", pre_cost=pre)
+    down = design_chain(*args_down, progress=progress, label="profile down", pre_cost=pre)[::-1]
+    return up, down, local()
+
+
 def search_solve(problem, starts: int | None = None, workers: int | None = None, seed: int | None = None,
                  also_from=(), progress=default_progress, backend=None):
     """The design search of the module docstring; returns the driver's
     :class:`~spacegaits_ocp.solve.result.SolveResult` of the reported optimum with ``search``
-    (profile, certificate) filled in.  ``also_from``: further solutions (e.g. optima of other
-    costs of the same problem) from which joint solves start beside the profile's minima."""
+    (profile, joint solves, certificate) filled in.  ``also_from``: further solutions (e.g.
+    optima of other costs of the same problem) from which joint solves start beside the
+    profile's minima."""
     backend = backend or backend_for(problem)
     backend.validate(problem)
     s, se = problem["solver"], problem["search"]
@@ -99,17 +122,15 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
     mesh = backend.search_mesh(problem)
     ks = profile_grid(problem)
     if progress:
-        progress(f"{problem.name}: design search over k, {len(ks)} points from {ks[0]:.4g} to {ks[-1]:.4g} N/m, "
-                 f"{'both chains in parallel' if workers > 1 else 'one process'}")
-    args_up = (backend.name, problem, mesh, block, list(ks), starts, 1, seed, None, "profile up")
-    args_down = (backend.name, problem, mesh, block, list(ks[::-1]), 1, 0, seed, None, "profile down")
-    if workers > 1:
-        with ProcessPoolExecutor(max_workers=2) as pool:
-            up_f, down_f = pool.submit(design_chain, *args_up), pool.submit(design_chain, *args_down)
-            up, down = up_f.result(), down_f.result()[::-1]
-    else:
-        up = design_chain(*args_up[:8], progress=progress, label="profile up")
-        down = design_chain(*args_down[:8], progress=progress, label="profile down")[::-1]
+        progress(f"{problem.name}: design search over k, {len(ks)} points from {ks[0]:.4g} to {ks[-1]:.4g} N/m "
+                 f"({'the two chains in parallel' if workers > 1 else 'one process'}), and the local multistart")
+
+    def local():
+        """The file's own multistart with k free (its cold starts, warm-start cost and ladder)."""
+        return local_solve(problem, starts=starts, workers=1, seed=seed, progress=None, backend=backend,
+                           refine=False)
+
+    up, down, loc = _chains(backend, problem, mesh, block, ks, starts, seed, workers, progress, local)
     points = []
     for u, d in zip(up, down):
         pick = min((u, d), key=lambda p: (not p.success, p.objective))
@@ -122,45 +143,68 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
     if progress:
         progress("  profile: " + ", ".join(f"k {p['k']:.4g}: {p['objective']:.5g}" + ("" if p["success"] else " (failed)")
                                           for p in points))
+        progress(f"  local multistart (k free): {loc.nlp_result.status}, objective {loc.nlp_result.f:.6g} "
+                 f"at k = {loc.solution.design['k']:.6g}")
 
-    # Joint solves (k free) on the profile mesh from the best local minima of the profile.
+    # Joint solves (k free) on the profile mesh from the profile's lowest local minima, the
+    # caller's solutions and the local multistart's optimum.
     ocp = backend.build(problem, mesh)
     backend.ensure_solver(ocp, WARM)
-    candidates = _local_minima(ks, J, ok)[: se["joint_starts"]]
-    joint = []
-    starts_joint = [(f"profile k = {ks[i]:.6g}", points[i]["_res"].w) for i in candidates]
+    minima = _local_minima(ks, J, ok)[: se["joint_starts"]]
+    starts_joint = [(f"profile k = {ks[i]:.6g}", points[i]["_res"].w) for i in minima]
     starts_joint += [(f"solution at k = {sol.design['k']:.6g}", backend.warm_guess(ocp, sol)) for sol in also_from]
+    starts_joint.append(("local multistart", backend.warm_guess(ocp, loc.solution)))
+    joint = []
     for source, w0 in starts_joint:
         res = ocp.nlp.solve(w0, solver=WARM)
+        res.blocks = ocp.nlp.blocks
         joint.append({"from": source, "objective": res.f, "success": res.success, "status": res.status,
                       "k": float(res.w[ocp.nlp.blocks[block].offset]), "_res": res})
         if progress:
             progress(f"  joint from {source}: {res.status}, objective {res.f:.6g} at k = {joint[-1]['k']:.6g}")
     best_profile = min((p for p in points if p["success"]), key=lambda p: p["objective"], default=None)
     best_joint = min((j for j in joint if j["success"]), key=lambda j: j["objective"], default=None)
+    holds = bool(best_profile is None or (best_joint is not None and best_joint["objective"]
+                                          <= best_profile["objective"] * (1 + CERTIFICATE_TOLERANCE)))
+
+    # Candidates on the file's mesh: the local multistart's optimum, the successful joint optima
+    # carried there and, when the certificate fails, the best profile point with k held.
+    def info(r):
+        return SolverInfo(r.status, r.success, r.iterations, r.wall_time, r.time_function_eval)
+
+    file_ocp = loc.ocp
+    same_mesh = backend.mesh_size(ocp) == backend.mesh_size(file_ocp)
+    candidates = [("local multistart", loc.nlp_result, file_ocp, None)]
+    lifted = [(j["from"], j["_res"], None) for j in joint if j["success"] and j["from"] != "local multistart"]
+    if not holds and best_profile is not None:
+        lifted.append((f"profile point k = {best_profile['k']:.6g} (k held)", best_profile["_res"], best_profile["k"]))
+    for source, res, held in lifted:
+        res.blocks = ocp.nlp.blocks
+        if same_mesh:
+            candidates.append((source, res, ocp, held))
+            continue
+        sol = backend.extract(ocp, res, info(res))
+        if held is not None:
+            file_ocp.nlp.set_bounds(block, held, held)
+        r = file_ocp.nlp.solve(backend.warm_guess(file_ocp, sol), solver=WARM)
+        r.blocks = file_ocp.nlp.blocks
+        file_ocp.nlp.set_bounds(block, *(b for b in _bounds_of(problem, block)))
+        candidates.append((source, r, file_ocp, held))
+        if progress:
+            progress(f"  on the file's mesh from {source}: {r.status}, objective {r.f:.6g}")
+    for c in candidates:
+        backend.ensure_solver(c[2], WARM)
+    ok_c = [c for c in candidates if c[1].success] or candidates
+    source0, res0, ocp0, fixed_k = min(ok_c, key=lambda c: c[1].f)
     notes = []
-    fixed_k = None
-    if best_joint is None or (best_profile is not None
-                              and best_profile["objective"] < best_joint["objective"] * (1 - CERTIFICATE_TOLERANCE)):
-        # A known feasible point is lower than every joint solve: report it (k held there).
-        start = best_profile
-        fixed_k = best_profile["k"] if best_profile is not None else None
-        if best_profile is not None:
-            notes.append(f"no joint solve reached the profile's best point (k = {fixed_k:.6g} N/m, "
-                         f"objective {best_profile['objective']:.6g} on the profile mesh): that gait is reported, "
-                         "with k held at that value")
-    else:
-        start = best_joint
-    res0 = start["_res"] if start is not None else points[int(np.argmin(J))]["_res"]
-    res0.blocks = ocp.nlp.blocks
-    sol0 = backend.extract(ocp, res0, SolverInfo(res0.status, res0.success, res0.iterations, res0.wall_time,
-                                                 res0.time_function_eval))
+    if fixed_k is not None:
+        notes.append(f"no joint solve reached the profile's best point (k = {fixed_k:.6g} N/m, objective "
+                     f"{best_profile['objective']:.6g} on the profile mesh): that gait is reported, with k held")
+    sol0 = backend.extract(ocp0, res0, info(res0))
     bounds = {block: (fixed_k, fixed_k)} if fixed_k is not None else None
     result = local_solve(problem, starts=0, workers=1, seed=seed, warm=sol0, progress=progress, backend=backend,
                          bounds=bounds)
-    joint_mesh = best_joint["objective"] if best_joint is not None else None
-    holds = bool(best_profile is None or (joint_mesh is not None
-                                          and joint_mesh <= best_profile["objective"] * (1 + CERTIFICATE_TOLERANCE)))
+    joint_best = best_joint["objective"] if best_joint is not None else None
     result.search = {
         "method": "profile",
         "block": block,
@@ -174,16 +218,19 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
         "certificate": {
             "holds": holds,
             "tolerance": CERTIFICATE_TOLERANCE,
-            "joint_objective_on_profile_mesh": joint_mesh,
+            "best_joint_objective": joint_best,
             "best_profile_objective": None if best_profile is None else best_profile["objective"],
             "reported": "profile point (k held)" if fixed_k is not None else "joint optimum",
-            "statement": "the joint optimum on the profile mesh is at or below every successful profile point"
-                         if holds else "a profile point is lower than every joint solve (reported instead)",
+            "statement": ("the best joint optimum on the profile mesh is at or below every successful profile point"
+                          if holds else "a profile point is lower than every joint solve: it is reported instead"),
         },
+        "file_mesh_candidates": [{"from": src, "objective": r.f, "success": r.success} for src, r, _, _ in candidates],
+        "reported_from": source0,
         "final_objective": float(result.nlp_result.f),
+        "final_mesh": result.solution.mesh_size,
     }
     result.notes += notes
     if progress:
-        progress(f"  certificate {'holds' if holds else 'does not hold'}: joint {joint_mesh}, best profile point "
-                 f"{None if best_profile is None else best_profile['objective']}")
+        progress(f"  certificate {'holds' if holds else 'does not hold'}: best joint {joint_best}, best profile "
+                 f"point {None if best_profile is None else best_profile['objective']}")
     return result

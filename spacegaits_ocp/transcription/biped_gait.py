@@ -195,10 +195,42 @@ class BipedGaitOCP:
         nlp.constraint("speed.max", gait["speed_max"] * T - L, 0, np.inf)
         self.step_length = L
 
+        self._declare_keys(T, L, g[0, :], lam)
+
         self.costs: CostExpressions = build_costs(nlp, grid, self.cost, pr[""]["gamma"], weight, L)
         nlp.minimize(self.costs.objective)
         nlp.objective_scale = OBJECTIVE_SCALE[self.cost]
         self._cost_fn = nlp.function("costs", ca.vertcat(self.costs.J1, self.costs.J2, self.costs.J3))
+
+    def _declare_keys(self, T, L, Fy, impulse) -> None:
+        """Which problem-file values move which bounds and constraints (for the multipliers in
+        terms of the file: :meth:`~spacegaits_ocp.transcription.nlp.NLP.sensitivities`)."""
+        nlp = self.nlp
+
+        def per_row(block, values):
+            """One value per state / input row, tiled over the block's columns."""
+            return np.tile(np.asarray(values, float)[:, None], (1, nlp.blocks[block].shape[1]))
+
+        defl = np.zeros(10)
+        defl[2:4] = 1.0
+        for block in (f"{PHASE}.X", f"{PHASE}.Xc"):
+            nlp.key_bound("gait.leg_deflection_max", block, -per_row(block, defl), per_row(block, defl), "m")
+        U = f"{PHASE}.U"
+        torque, force = np.array([1.0, 1.0, 0, 0]), np.array([0, 0, 1.0, 1.0])
+        nlp.key_bound("actuators.torque_max", U, -per_row(U, torque), per_row(U, torque), "N m")
+        nlp.key_bound("actuators.force_max", U, -per_row(U, force), per_row(U, force), "N")
+        nlp.key_bound("gait.step_time_min", "T", 1.0, 0.0, "s")
+        nlp.key_bound("gait.step_time_max", "T", 0.0, 1.0, "s")
+        if self.k_free:
+            nlp.key_bound("design.k_min", "k", 1.0, 0.0, "N/m")
+            nlp.key_bound("design.k_max", "k", 0.0, 1.0, "N/m")
+        nlp.key_bound("gait.torso_angle_max", "torso.angle", -1.0, 1.0, "rad")
+        nlp.key_bound("gait.liftoff_velocity_min", "liftoff", 1.0, 0.0, "m/s")
+        nlp.key_bound("gait.touchdown_velocity_min", "touchdown.velocity", 0.0, -1.0, "m/s")
+        nlp.key_expression("gait.speed_min", "speed.min", -T, "m/s")
+        nlp.key_expression("gait.speed_max", "speed.max", T, "m/s")
+        nlp.key_expression("robot.friction", "grf.friction_cone", ca.vec(ca.vertcat(-Fy, -Fy)), "-")
+        nlp.key_expression("robot.friction", "impulse.friction_cone", ca.vertcat(-impulse[1], -impulse[1]), "-")
 
     def _path_function(self) -> ca.Function:
         """``path(x, xdot, u, p) -> [F_y, F_x - mu F_y, -F_x - mu F_y, y_swing, phi_T]``."""

@@ -372,6 +372,7 @@ class BipedHZDOCP:
         nlp.constraint("leg_deflection", X[2:4, :], -defl, defl)
         a_t = gait["torso_angle_max"]
         nlp.constraint("torso.angle", X[4, :] - X[0, :], -a_t, a_t)
+        self._declare_keys(T, Fy, lam, N1)
 
         # Costs, integrated along theta (dt = d theta / theta_dot) by the trapezoidal rule on a
         # uniform grid of m points in s, the smooth integrand / theta_dot interpolated there from
@@ -438,6 +439,29 @@ class BipedHZDOCP:
         X = ca.vertcat(q, dq)
         return (a, th_p, w5, dz, swing, swing_v * thd_m, impulse * thd_m, lifted_y * thd_m, unact, alpha1, g5,
                 X, grf[0, :], grf[1, :], y_swing, U, integrand)
+
+    def _declare_keys(self, T, Fy, impulse, nodes: int) -> None:
+        """Which problem-file values move which bounds and constraints (the multipliers in the
+        file's terms, :meth:`~spacegaits_ocp.transcription.nlp.NLP.sensitivities`)."""
+        nlp = self.nlp
+        torque = np.tile([1.0, 1.0, 0.0, 0.0], nodes)
+        force = np.tile([0.0, 0.0, 1.0, 1.0], nodes)
+        nlp.key_bound("actuators.torque_max", "actuators", -torque, torque, "N m")
+        nlp.key_bound("actuators.force_max", "actuators", -force, force, "N")
+        nlp.key_bound("gait.leg_deflection_max", "leg_deflection", -1.0, 1.0, "m")
+        nlp.key_bound("gait.torso_angle_max", "torso.angle", -1.0, 1.0, "rad")
+        nlp.key_bound("gait.step_time_min", "step_time", 1.0, 0.0, "s")
+        nlp.key_bound("gait.step_time_max", "step_time", 0.0, 1.0, "s")
+        nlp.key_bound("transcription.stability_margin", "stability.delta_zero_sq", 1.0, -1.0, "-")
+        nlp.key_bound("gait.liftoff_velocity_min", "liftoff", 1.0, 0.0, "m/s")
+        nlp.key_bound("gait.touchdown_velocity_min", "touchdown.velocity", 0.0, -1.0, "m/s")
+        if self.k_free:
+            nlp.key_bound("design.k_min", "k", 1.0, 0.0, "N/m")
+            nlp.key_bound("design.k_max", "k", 0.0, 1.0, "N/m")
+        nlp.key_expression("gait.speed_min", "speed.min", -T, "m/s")
+        nlp.key_expression("gait.speed_max", "speed.max", T, "m/s")
+        nlp.key_expression("robot.friction", "grf.friction_cone", ca.vec(ca.vertcat(-Fy, -Fy)), "-")
+        nlp.key_expression("robot.friction", "impulse.friction_cone", ca.vertcat(-impulse[1], -impulse[1]), "-")
 
     # ----------------------------------------------------------- numbers out
     def values(self, w: np.ndarray) -> dict:

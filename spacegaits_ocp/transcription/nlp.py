@@ -57,6 +57,20 @@ class _Block:
 
 
 @dataclass
+class _KeyTerm:
+    """How a problem-file value moves a bound or enters a constraint (:meth:`NLP.key_bound`,
+    :meth:`NLP.key_expression`)."""
+
+    key: str
+    target: str
+    kind: str
+    lower: object
+    upper: object
+    derivative: object
+    unit: str
+
+
+@dataclass
 class NLPResult:
     """What one IPOPT run returned.
 
@@ -65,7 +79,9 @@ class NLPResult:
     w : numpy.ndarray
         Decision vector at the solution.
     lam_w, lam_g : numpy.ndarray
-        Multipliers of the bounds and constraints.
+        Multipliers of the bounds and constraints of the physical problem (the Lagrangian is
+        f + lam_g^T g + lam_w^T w; positive where an upper bound is active, negative where a
+        lower one is): d f* / d(active bound) = -lam.
     g : numpy.ndarray
         Constraint values at the solution.
     f : float
@@ -122,6 +138,7 @@ class NLP:
         self.assembly_declined: str | None = None
         #: IPOPT minimises objective_scale * f (a typical magnitude of f's inverse).
         self.objective_scale = 1.0
+        self._keys: list[_KeyTerm] = []
 
     # ----- declaration -----
     def variable(self, name: str, shape, lb=-np.inf, ub=np.inf, init=0.0, scale=1.0) -> ca.MX:
@@ -174,6 +191,80 @@ class NLP:
 
     def minimize(self, f) -> None:
         self._f = ca.MX(f)
+
+    # ----- what moves with a problem-file value -----
+    def key_bound(self, key: str, target: str, lower=0.0, upper=0.0, unit: str = "") -> None:
+        """Record that the problem-file value ``key`` sets the bounds of ``target`` (a variable block
+        or a constraint group): d lb / d key = ``lower``, d ub / d key = ``upper`` (scalars or one
+        value per entry), for :meth:`sensitivities`."""
+        self._keys.append(_KeyTerm(key, target, "bound", lower, upper, None, unit))
+
+    def key_expression(self, key: str, group: str, derivative, unit: str = "") -> None:
+        """Record that the problem-file value ``key`` enters constraint group ``group`` itself:
+        ``derivative`` (an expression of w, one entry per row, or a constant) is d g / d key."""
+        self._keys.append(_KeyTerm(key, group, "expression", 0.0, 0.0, derivative, unit))
+
+    def sensitivities(self, res: NLPResult, active_tolerance: float = 1e-6) -> list[dict]:
+        """First-order change of the optimal objective per unit of each recorded problem-file value,
+        at ``res`` (the envelope theorem: d f* / d p = lam^T (d g / d p - d(active bound) / d p)),
+        summed over the mesh; with the number of rows whose multiplier is active (|lam| above
+        ``active_tolerance`` times the largest multiplier).
+
+        Returns
+        -------
+        list of dict
+            ``key``, ``constraint`` (block or group), ``d_cost_d_value``, ``active_rows``,
+            ``rows``, ``unit``, in declaration order; one entry per (key, constraint).
+        """
+        groups = {name: (off, size) for name, off, size in self.constraint_groups()}
+        lam_all = np.r_[np.abs(res.lam_w), np.abs(res.lam_g)]
+        floor = active_tolerance * max(float(lam_all.max()) if lam_all.size else 0.0, 1e-300)
+        out = []
+        for term in self._keys:
+            if term.target in self._blocks:
+                b = self._blocks[term.target]
+                lam = res.lam_w[b.offset:b.offset + b.size]
+            else:
+                off, size = groups[term.target]
+                lam = res.lam_g[off:off + size]
+            n = lam.size
+            if term.kind == "bound":
+                dlb = np.broadcast_to(np.ravel(np.asarray(term.lower, float), order="F"), (n,)) \
+                    if np.size(term.lower) in (1, n) else np.ravel(term.lower, order="F")
+                dub = np.broadcast_to(np.ravel(np.asarray(term.upper, float), order="F"), (n,)) \
+                    if np.size(term.upper) in (1, n) else np.ravel(term.upper, order="F")
+                value = float(-np.sum(np.where(lam > 0, lam * dub, lam * dlb)))
+            else:
+                d = term.derivative
+                if isinstance(d, (ca.MX, ca.SX)):
+                    d = np.array(self.function("key_derivative", ca.vec(d))(res.w)).ravel()
+                value = float(np.sum(lam * np.broadcast_to(np.asarray(d, float).ravel(), (n,))))
+            out.append({"key": term.key, "constraint": term.target, "d_cost_d_value": value,
+                        "active_rows": int(np.sum(np.abs(lam) > floor)), "rows": int(n), "unit": term.unit})
+        return out
+
+    def active_groups(self, res: NLPResult, active_tolerance: float = 1e-6) -> list[dict]:
+        """The inequality constraint groups and variable blocks with active rows at ``res``: name,
+        rows active, largest |lam| (the physical multiplier)."""
+        lam_all = np.r_[np.abs(res.lam_w), np.abs(res.lam_g)]
+        floor = active_tolerance * max(float(lam_all.max()) if lam_all.size else 0.0, 1e-300)
+        out = []
+        for name, off, size in self.constraint_groups():
+            _, _, lb, ub, _ = self._g[[g[0] for g in self._g].index(name)]
+            if np.all(lb == ub):
+                continue  # equalities are always active
+            lam = np.abs(res.lam_g[off:off + size])
+            if np.any(lam > floor):
+                out.append({"name": name, "kind": "constraint", "active_rows": int(np.sum(lam > floor)),
+                            "rows": int(size), "max_multiplier": float(lam.max())})
+        for name, b in self._blocks.items():
+            lam = np.abs(res.lam_w[b.offset:b.offset + b.size])
+            fixed = np.ravel(b.lb, order="F") == np.ravel(b.ub, order="F")
+            lam = np.where(fixed, 0.0, lam)
+            if np.any(lam > floor):
+                out.append({"name": name, "kind": "bound", "active_rows": int(np.sum(lam > floor)),
+                            "rows": int(b.size), "max_multiplier": float(lam.max())})
+        return out
 
     # ----- access -----
     @property
@@ -303,9 +394,9 @@ class NLP:
         ws, gs = self._wscale, self._gscale
         args = dict(x0=w0 / ws, lbx=lbw / ws, ubx=ubw / ws, lbg=self._lbg / gs, ubg=self._ubg / gs)
         if lam_g0 is not None:
-            args["lam_g0"] = np.asarray(lam_g0) * gs / self.objective_scale
+            args["lam_g0"] = np.asarray(lam_g0) * gs * self.objective_scale
         if lam_w0 is not None:
-            args["lam_x0"] = np.asarray(lam_w0) * ws / self.objective_scale
+            args["lam_x0"] = np.asarray(lam_w0) * ws * self.objective_scale
         t0 = time.perf_counter()
         sol = ipopt(**args)
         wall = time.perf_counter() - t0
@@ -322,8 +413,8 @@ class NLP:
         status = str(st.get("return_status", "unknown"))
         return NLPResult(
             w=w,
-            lam_w=np.array(sol["lam_x"]).ravel() / ws * self.objective_scale,
-            lam_g=np.array(sol["lam_g"]).ravel() / gs * self.objective_scale,
+            lam_w=np.array(sol["lam_x"]).ravel() / (ws * self.objective_scale),
+            lam_g=np.array(sol["lam_g"]).ravel() / (gs * self.objective_scale),
             g=g,
             f=float(sol["f"]) / self.objective_scale,
             status=status,

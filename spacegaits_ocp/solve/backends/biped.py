@@ -121,6 +121,7 @@ class BipedCollocation(Backend):
         return uniform(problem["transcription"]["intervals"])
 
     def search_mesh(self, problem) -> np.ndarray:
+        """``search.intervals`` uniform intervals (0: the file's first mesh)."""
         n = problem["search"]["intervals"]
         return uniform(n) if n else self.initial_mesh(problem)
 

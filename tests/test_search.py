@@ -1,0 +1,102 @@
+"""The design search over k: grid, a known two-basin answer, the certificate in summary.json, and
+the multipliers in the problem file's terms against finite differences."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from known_problems import TwoBasinBackend
+
+from spacegaits_ocp import records
+from spacegaits_ocp.problem import load
+from spacegaits_ocp.shipped import problem_path
+from spacegaits_ocp.solve import local_solve
+from spacegaits_ocp.solve.search import CERTIFICATE_TOLERANCE, profile_grid
+
+
+def test_log_grid_starts_positive_and_has_zero_as_its_own_point():
+    prob = load(problem_path("biped_J1_kfree"))
+    ks = profile_grid(prob.with_changes({"search.points": 5}))
+    assert ks[0] == 0.0 and ks[1] > 0 and np.all(np.diff(np.log(ks[1:])) == pytest.approx(np.log(ks[2] / ks[1])))
+    assert ks[-1] == prob["design"]["k_max"] and len(ks) == 5
+    lin = profile_grid(prob.with_changes({"search.points": 3, "search.spacing": "linear", "search.k_low": 1000.0,
+                                          "search.k_high": 5000.0}))
+    np.testing.assert_allclose(lin, [1000.0, 3000.0, 5000.0])
+    q = load(problem_path("quadruped_earth_design"))
+    assert profile_grid(q)[0] == q["design"]["k_min"] > 0  # no zero point where k_min > 0
+
+
+@pytest.fixture
+def two_basins(monkeypatch, tmp_path):
+    """The search on :class:`~known_problems.TwoBasinBackend` (registered for this test)."""
+    from spacegaits_ocp.solve import backends
+    from spacegaits_ocp.solve.search import search_solve
+
+    be = TwoBasinBackend()
+    monkeypatch.setitem(backends._INSTANCES, be.name, be)
+    prob = load(problem_path("biped_J1_kfree")).with_changes(
+        {"design.k_min": 0.0, "design.k_max": 5.0, "design.k": 0.5, "solver.starts": 1, "search.points": 11,
+         "search.spacing": "linear"}, name="two_basins")
+    local = local_solve(prob, workers=1, progress=None, backend=be)
+    found = search_solve(prob, workers=1, progress=None, backend=be)
+    return prob, local, found
+
+
+def test_the_search_finds_the_better_basin(two_basins):
+    """From the default guess the local solve stays in the worse basin; the search finds the
+    global minimum, and its certificate holds."""
+    _, local, found = two_basins
+    (k_worse, f_worse), (k_star, f_star) = TwoBasinBackend.minima()
+    assert local.solution.design["k"] == pytest.approx(k_worse, abs=1e-4)
+    assert local.cost == pytest.approx(f_worse, abs=1e-8)
+    assert found.solution.design["k"] == pytest.approx(k_star, abs=1e-4)
+    assert found.cost == pytest.approx(f_star, abs=1e-8)
+    cert = found.search["certificate"]
+    assert cert["holds"] and cert["best_joint_objective"] <= cert["best_profile_objective"]
+    assert len(found.search["profile"]) == 11 and all(p["success"] for p in found.search["profile"])
+
+
+def test_the_certificate_is_in_summary_json(tmp_path):
+    """A shipped k-free problem (the HZD J2 one, coarse) writes the profile, the certificate, the
+    active constraints and profile.png."""
+    prob = load(problem_path("biped_hzd_J2_kfree")).with_changes(
+        {"search.points": 4, "solver.starts": 1, "transcription.intervals": 10}, name="hzd_search")
+    records.solve_and_write(prob, tmp_path, plots=True, workers=1, progress=None)
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    search = on_disk["search"]
+    assert len(search["profile"]) == prob["search"]["points"]
+    assert all({"k", "objective", "success"} <= set(p) for p in search["profile"])
+    ok = [p["objective"] for p in search["profile"] if p["success"]]
+    cert = search["certificate"]
+    assert cert["best_profile_objective"] == pytest.approx(min(ok))
+    assert cert["holds"] == (cert["best_joint_objective"] <= min(ok) * (1 + CERTIFICATE_TOLERANCE))
+    assert (tmp_path / "profile.png").is_file() and "profile.png" in on_disk["files"]
+    keys = {e["key"] for e in on_disk["active_constraints"]["by_key"]}
+    assert keys and keys <= {
+        "gait.leg_deflection_max", "actuators.torque_max", "actuators.force_max", "gait.step_time_min",
+        "gait.step_time_max", "design.k_min", "design.k_max", "gait.torso_angle_max", "gait.liftoff_velocity_min",
+        "gait.touchdown_velocity_min", "gait.speed_min", "gait.speed_max", "robot.friction",
+        "transcription.stability_margin"}
+
+
+def test_multipliers_give_the_cost_change_per_unit_of_a_bound():
+    """d J / d value from the multipliers (the envelope theorem) against central finite
+    differences of re-solved optima, for the bounds that hold the optimum."""
+    prob = load(problem_path("biped_J1_k0")).with_changes(
+        {"transcription.intervals": 12, "transcription.presolve": 0, "transcription.degree": 3})
+    base = local_solve(prob, starts=1, workers=1, progress=None, refine=False)
+    sens = {(e["key"], e["constraint"]): e for e in base.ocp.nlp.sensitivities(base.nlp_result)}
+    checked = 0
+    for (key, _), e in sens.items():
+        if not e["active_rows"] or key == "robot.friction":
+            continue
+        table, sub = key.split(".")
+        v = prob[table][sub]
+        h = 1e-4 * max(abs(v), 1e-2)
+        J = [local_solve(prob.with_changes({key: v + s * h}), starts=0, workers=1, also_from=[base.solution],
+                         progress=None, refine=False).nlp_result.f for s in (1, -1)]
+        assert e["d_cost_d_value"] == pytest.approx((J[0] - J[1]) / (2 * h), rel=1e-3, abs=1e-6 * base.cost), key
+        checked += 1
+    assert checked >= 2
