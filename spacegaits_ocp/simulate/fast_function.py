@@ -1,57 +1,10 @@
-"""Fast numeric evaluation of a CasADi Function from numpy (for simulators).
+"""Shim: :class:`FastFunction` moved to :mod:`spacegaits_ocp.fast_function` (a leaf module, so
+that models and transcriptions may use it too).
 
-A plain ``fn(x, u, p)`` call converts every argument to a ``DM`` and costs about
-60 us on this machine; :meth:`casadi.Function.buffer` evaluates into
-preallocated numpy arrays in about 3 us.  :class:`FastFunction` wraps that.
+Kept only for ``analysis/checks.py`` and ``solve_hzd.py``, which are being rewritten
+elsewhere; remove once they import :mod:`spacegaits_ocp.fast_function`.
 """
 
-from __future__ import annotations
-
-import casadi as ca
-import numpy as np
-
-
-class FastFunction:
-    """Buffered evaluation of a dense-input, dense-output CasADi Function.
-
-    Parameters
-    ----------
-    fn : casadi.Function
-        Any Function; its inputs and outputs are treated as dense column vectors.
-
-    Notes
-    -----
-    :meth:`__call__` copies the arguments into internal arrays and returns the
-    outputs as new numpy arrays, shape (n_out_i,) each (a list, in output order).
-    Not thread-safe (one buffer per instance).
-    """
-
-    def __init__(self, fn: ca.Function):
-        self.fn = fn
-        self._buf, self._trigger = fn.buffer()
-        self._args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
-        self._res = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
-        for i, a in enumerate(self._args):
-            self._buf.set_arg(i, memoryview(a))
-        for i, r in enumerate(self._res):
-            self._buf.set_res(i, memoryview(r))
-        for i in range(fn.n_in()):
-            if fn.nnz_in(i) != fn.numel_in(i):
-                raise ValueError(f"{fn.name()}: input {fn.name_in(i)} is sparse")
-
-    def __call__(self, *args) -> list[np.ndarray]:
-        for a, v in zip(self._args, args):
-            a[:] = v
-        self._trigger()
-        return [r.copy() for r in self._res]
-
-    def call_nocopy(self, *args) -> list[np.ndarray]:
-        """As :meth:`__call__`, but returns the internal result arrays: valid only
-        until the next call of this instance."""
-        for a, v in zip(self._args, args):
-            a[:] = v
-        self._trigger()
-        return self._res
-
+from spacegaits_ocp.fast_function import FastFunction
 
 __all__ = ["FastFunction"]
