@@ -22,10 +22,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from spacegaits_ocp.models.quadruped_sagittal import sagittal_model
 from spacegaits_ocp.transcription.kernels import cache_dir
-from spacegaits_ocp.transcription.quadruped_gait import (
-    QuadrupedGaitOCP,
-    QuadrupedGaitSettings,
-)
+from spacegaits_ocp.transcription.quadruped.nlp import QuadrupedGaitOCP
+from spacegaits_ocp.transcription.quadruped.settings import QuadrupedGaitSettings
 
 
 def main(argv=None) -> int:

@@ -14,10 +14,8 @@ from spacegaits_ocp.problem import load
 from spacegaits_ocp.solve import uniform
 from spacegaits_ocp.transcription.biped_gait import BipedGaitOCP
 from spacegaits_ocp.transcription.nlp import NLP
-from spacegaits_ocp.transcription.quadruped_gait import (
-    QuadrupedGaitOCP,
-    QuadrupedGaitSettings,
-)
+from spacegaits_ocp.transcription.quadruped.nlp import QuadrupedGaitOCP
+from spacegaits_ocp.transcription.quadruped.settings import QuadrupedGaitSettings
 
 ROOT = Path(__file__).resolve().parent.parent
 

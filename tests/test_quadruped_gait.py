@@ -22,11 +22,8 @@ from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
 from spacegaits_ocp.simulate.reintegrate import reintegrate
 from spacegaits_ocp.transcription.multiphase import MultiphaseOCP
-from spacegaits_ocp.transcription.quadruped_gait import (
-    SEQUENCES,
-    QuadrupedGaitOCP,
-    QuadrupedGaitSettings,
-)
+from spacegaits_ocp.transcription.quadruped.nlp import QuadrupedGaitOCP
+from spacegaits_ocp.transcription.quadruped.settings import SEQUENCES, QuadrupedGaitSettings
 
 NAMES = list(SagittalParameters.field_names())
 MASSLESS_CONSERVATIVE = SagittalParameters(m_l=0.0, I_l=0.0, c=0.0)

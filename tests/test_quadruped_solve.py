@@ -209,7 +209,7 @@ def test_soil_enters_as_series_stiffness_and_damping(tmp_path):
     the weight, x_s = (F / K)^(1/n), k_g = n K x_s^(n-1), c_g = B x_s^n; the dynamics use
     k k_g / (k + k_g) and c c_g / (c + c_g) (spec contact.md)."""
     from spacegaits_ocp.solve_quadruped import quadruped_setup
-    from spacegaits_ocp.transcription.quadruped_gait import QuadrupedGaitOCP
+    from spacegaits_ocp.transcription.quadruped.nlp import QuadrupedGaitOCP
 
     text = (ROOT / "problems" / "quadruped_moon_bound.toml").read_text().replace(
         'body = "moon"', 'body = "moon"\nsoil = "seed_demo"')

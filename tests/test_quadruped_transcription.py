@@ -15,10 +15,8 @@ import pytest
 
 from spacegaits_ocp.transcription import kernels
 from spacegaits_ocp.transcription.collocation import PhaseGrid
-from spacegaits_ocp.transcription.quadruped_gait import (
-    QuadrupedGaitOCP,
-    QuadrupedGaitSettings,
-)
+from spacegaits_ocp.transcription.quadruped.nlp import QuadrupedGaitOCP
+from spacegaits_ocp.transcription.quadruped.settings import QuadrupedGaitSettings
 
 
 def _ocp(**kw) -> QuadrupedGaitOCP:
