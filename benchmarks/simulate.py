@@ -17,15 +17,13 @@ import time
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from spacegaits_ocp.simulate.quadruped_hybrid import (
-    QuadrupedHybridSimulator,
-    SimulationSettings,
-    design_stride_feedback,
-)
-from spacegaits_ocp.simulate.quadruped_reference import (
+from spacegaits_ocp.models.quadruped_reference import (
     reference_from_record,
     reference_from_solve,
 )
+from spacegaits_ocp.simulate.quadruped.hybrid import QuadrupedHybridSimulator
+from spacegaits_ocp.simulate.quadruped.run import design_stride_feedback
+from spacegaits_ocp.simulate.quadruped.settings import SimulationSettings
 
 
 def main(argv: list[str]) -> int:
@@ -35,10 +33,8 @@ def main(argv: list[str]) -> int:
         ref = reference_from_record(load_result(argv[0]))
         what = argv[0]
     else:
-        from spacegaits_ocp.transcription.quadruped_gait import (
-            QuadrupedGaitSettings,
-            solve_bound,
-        )
+        from spacegaits_ocp.transcription.quadruped.nlp import solve_bound
+        from spacegaits_ocp.transcription.quadruped.settings import QuadrupedGaitSettings
 
         res = solve_bound(QuadrupedGaitSettings(phases="bound", design="fixed"))
         ref = reference_from_solve(res)

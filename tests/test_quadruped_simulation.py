@@ -25,21 +25,17 @@ import itertools
 import numpy as np
 import pytest
 
+from spacegaits_ocp.models.quadruped_reference import reference_from_solve
 from spacegaits_ocp.models.virtual_leg import PARAM_ROLES
-from spacegaits_ocp.simulate.quadruped_hybrid import (
-    STOP_REASONS,
-    HybridState,
-    QuadrupedHybridSimulator,
-    SimulationSettings,
-    simulate_gait,
-)
-from spacegaits_ocp.simulate.quadruped_reference import reference_from_solve
-from spacegaits_ocp.simulate.quadruped_setup import simulate_reference, write_simulation
+from spacegaits_ocp.simulate.quadruped.files import write_simulation
+from spacegaits_ocp.simulate.quadruped.hybrid import QuadrupedHybridSimulator
+from spacegaits_ocp.simulate.quadruped.records import STOP_REASONS
+from spacegaits_ocp.simulate.quadruped.run import simulate_gait, simulate_reference
+from spacegaits_ocp.simulate.quadruped.settings import SimulationSettings
+from spacegaits_ocp.simulate.quadruped.state import HybridState
 from spacegaits_ocp.terrain.files import load_terrain
-from spacegaits_ocp.transcription.quadruped_gait import (
-    QuadrupedGaitSettings,
-    solve_bound,
-)
+from spacegaits_ocp.transcription.quadruped.nlp import solve_bound
+from spacegaits_ocp.transcription.quadruped.settings import QuadrupedGaitSettings
 
 ROOT = Path(__file__).resolve().parent.parent
 TERRAINS = ROOT / "terrains"

@@ -99,12 +99,10 @@ def run(args) -> int:
         terrain = load_terrain(args.terrain)
     if args.pd_frequency is not None and not args.pd_frequency > 0:
         raise InputError(SOURCE, "--pd-frequency", args.pd_frequency, "a frequency > 0 rad/s")
-    from spacegaits_ocp.simulate.quadruped_hybrid import SimulationSettings
-    from spacegaits_ocp.simulate.quadruped_reference import reference_from_record
-    from spacegaits_ocp.simulate.quadruped_setup import (
-        simulate_reference,
-        write_simulation,
-    )
+    from spacegaits_ocp.models.quadruped_reference import reference_from_record
+    from spacegaits_ocp.simulate.quadruped.files import write_simulation
+    from spacegaits_ocp.simulate.quadruped.run import simulate_reference
+    from spacegaits_ocp.simulate.quadruped.settings import SimulationSettings
     from spacegaits_ocp.solve_quadruped import load_result
 
     record = load_result(result_dir)

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from spacegaits_ocp.models.quadruped_reference import HILDEBRAND_FEET
 from spacegaits_ocp.plots.style import new_figure, save_figure
-from spacegaits_ocp.simulate.quadruped_reference import HILDEBRAND_FEET
 
 LEG_COLOURS = ("tab:blue", "tab:red")
 

@@ -39,8 +39,8 @@ from __future__ import annotations
 
 import casadi as ca
 
+from spacegaits_ocp.fast_function import FastFunction
 from spacegaits_ocp.models.virtual_leg import PARAM_ROLES, VirtualLegModel
-from spacegaits_ocp.simulate.fast_function import FastFunction
 
 #: Output names of :func:`phase_function`, in order.
 OUTPUT_NAMES = ("xdot", "vfdot", "hip_rate", "damper_power", "leg_force", "grf", "foot", "com", "com_velocity",

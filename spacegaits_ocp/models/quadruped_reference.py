@@ -1,6 +1,7 @@
-"""A solved quadruped stride as the reference of a forward simulation, leg by leg.
+"""A solved quadruped stride as the reference of its controller, leg by leg.
 
-The hybrid simulator (:mod:`spacegaits_ocp.simulate.quadruped_hybrid`) plays the
+The controller (:class:`~spacegaits_ocp.models.quadruped_controllers.FeedForwardPD`,
+run by the hybrid simulator :mod:`spacegaits_ocp.simulate.quadruped.hybrid`) plays the
 optimal hip torques back as feed-forward and positions the airborne legs with a
 PD loop onto the optimal leg-angle trajectory.  It does so per leg: every leg of
 a stored stride has one stance block (touchdown to lift-off, possibly spanning
@@ -10,7 +11,7 @@ the *normalised block time* ``s = (t - t_event) / T_block`` in ``[0, 1]``, so th
 simulator follows the optimum by phase and normalised phase time while the
 real phase switches happen at real events.
 
-Sources: a :class:`~spacegaits_ocp.transcription.quadruped_gait.QuadrupedGaitResult`
+Sources: a :class:`~spacegaits_ocp.transcription.quadruped.result.QuadrupedGaitResult`
 (in-process solve) or a :class:`~spacegaits_ocp.solve_quadruped.QuadrupedResultRecord`
 (``load_result(result_dir)``).  Both carry per phase ``name, t_start, duration,
 mesh_times, collocation_times, X, Xc, U, p`` (shapes as in
@@ -25,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.models.quadruped_sagittal import sagittal_model
 from spacegaits_ocp.models.virtual_leg import VirtualLegModel
 
 #: Names of the Hildebrand feet of each plane's legs (sagittal rear/front -> hind/fore).
@@ -355,8 +357,6 @@ def _body_names(layout) -> list[str]:
 
 def reference_from_solve(result, model: VirtualLegModel | None = None) -> GaitReference:
     """Reference of an in-process solve (a ``QuadrupedGaitResult``)."""
-    from spacegaits_ocp.models.quadruped_sagittal import sagittal_model
-
     return build_reference(model or sagittal_model(), result.sequence, result.phases, result.stride_length,
                            source="solve")
 
