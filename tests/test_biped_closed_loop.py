@@ -10,13 +10,12 @@ import numpy as np
 import pytest
 
 from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.models.biped_controller import VirtualConstraints, fit_virtual_constraints
 from spacegaits_ocp.models.biped_hzd import bezier_values
 from spacegaits_ocp.problem import load
 from spacegaits_ocp.simulate.biped_closed_loop import (
     ClosedLoop,
-    VirtualConstraints,
     Walker,
-    fit_virtual_constraints,
     newton_fixed_point,
     numerical_jacobian,
     simulate_result_dir,

@@ -13,13 +13,13 @@ from scipy.integrate import quad, solve_ivp
 
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.biped import BipedParameters, build_biped
+from spacegaits_ocp.models.biped_controller import gains
 from spacegaits_ocp.models.biped_hzd import (
     bezier_values,
     build_biped_hzd,
     fit_bezier_clamped,
 )
 from spacegaits_ocp.problem import load
-from spacegaits_ocp.simulate.biped_closed_loop import gains
 from spacegaits_ocp.transcription.hzd import (
     chebyshev_lobatto,
     local_interpolation_matrix,
@@ -310,7 +310,8 @@ def test_buffered_checks_equal_the_reference_implementations():
     ODE give the values of :class:`ClosedLoop` and of the check with the SX ODE (same
     integrations)."""
     from spacegaits_ocp.analysis.checks import passive_energy_check
-    from spacegaits_ocp.simulate.biped_closed_loop import ClosedLoop, VirtualConstraints
+    from spacegaits_ocp.models.biped_controller import VirtualConstraints
+    from spacegaits_ocp.simulate.biped_closed_loop import ClosedLoop
     from spacegaits_ocp.solve_hzd import FastClosedLoop
 
     rep = solved_hzd("biped_hzd_J1_kfree")

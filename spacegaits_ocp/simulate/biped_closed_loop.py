@@ -1,12 +1,13 @@
 """Closed-loop hybrid simulation of the biped walking on its virtual constraints.
 
-The gait is a set of virtual constraints q_b = h_d(theta) (Bezier polynomials in
-s = (theta - theta+) / (theta- - theta+)): for an HZD result the solved coefficients from
-``summary.json``; for a free-collocation result a quintic interpolating spline of q1..q4
-against theta through the samples of ``trajectory.csv`` (a polynomial in theta cannot follow
-the spring gaits' leg oscillations: Bezier fits of degree 8-20 missed them by 0.1-0.3 rad / m).  Input-output linearising feedback with PD terms
-(``ddy = -kp y - kd dy``, kp = 1/eps^2, kd = 2/eps, the model's ``controller``) drives
-y = q_b - h_d(q5) to zero; the stance dynamics are the model's ``forward_dynamics``.
+The gait is a set of virtual constraints q_b = h_d(theta)
+(:class:`~spacegaits_ocp.models.biped_controller.VirtualConstraints`): for an HZD result
+the solved Bezier coefficients from ``summary.json``; for a free-collocation result a
+quintic interpolating spline of q1..q4 against theta through the samples of
+``trajectory.csv`` (:func:`~spacegaits_ocp.models.biped_controller.fit_virtual_constraints`).
+The controller, input-output linearising feedback with PD terms (``ddy = -kp y - kd dy``,
+kp = 1/eps^2, kd = 2/eps: :class:`~spacegaits_ocp.models.biped_controller.VirtualConstraintController`),
+drives y = q_b - h_d(q5) to zero; the stance dynamics are the model's ``forward_dynamics``.
 A step ends at touchdown, the swing foot crossing y = 0 downwards, detected as an event
 (scipy ``solve_ivp``, DOP853); the model's impact map (plastic impact, relabelling) gives
 the next step's initial state.
@@ -38,14 +39,16 @@ from spacegaits_ocp.models.biped import (
     BipedParameters,
     build_biped,
 )
-from spacegaits_ocp.models.biped_hzd import (
-    BipedHZDModel,
-    build_affine_dynamics,
-    build_biped_hzd,
+from spacegaits_ocp.models.biped_controller import (
+    EPSILON,
+    VirtualConstraintController,
+    VirtualConstraints,
+    fit_virtual_constraints,
 )
+from spacegaits_ocp.models.biped_hzd import BipedHZDModel, build_biped_hzd
+from spacegaits_ocp.outputs import _clean
+from spacegaits_ocp.problem import SCHEMA, load
 
-#: Time constant eps of the output dynamics [s]: kp = 1 / eps^2, kd = 2 / eps.
-EPSILON = 0.02
 RTOL = 1e-10
 ATOL = 1e-10
 #: Hip height (fraction of l0) below which the robot has fallen.
@@ -58,42 +61,6 @@ TIMEOUT_FACTOR = 3.0
 TOUCHDOWN_AHEAD = 0.25
 #: ... and a swing foot deeper than this fraction of l0 below the ground anywhere scuffs.
 SCUFF_DEPTH = 0.01
-
-
-def gains(eps: float = EPSILON) -> np.ndarray:
-    """(kp [1/s^2], kd [1/s]) of a critically damped output dynamics with time constant eps [s]."""
-    return np.array([1.0 / eps**2, 2.0 / eps])
-
-
-@dataclass
-class VirtualConstraints:
-    """A gait as virtual constraints.
-
-    Attributes
-    ----------
-    a : numpy.ndarray or None
-        (4, M+1) Bezier coefficients of q1..q4 in s [rad, m] (``source = "hzd"``).
-    theta_plus, theta_minus : float
-        theta at s = 0 and s = 1 [rad].
-    source : str
-        ``"hzd"`` (the solved Bezier coefficients) or ``"fit"`` (a spline through a trajectory).
-    fit_error : float
-        Largest |q_b - h_d(theta)| over the trajectory's samples (0 for HZD) [rad, m].
-    spline : scipy.interpolate.BSpline or None
-        h_d(theta) (4,) for ``source = "fit"``.
-    """
-
-    a: np.ndarray | None
-    theta_plus: float
-    theta_minus: float
-    source: str
-    fit_error: float = 0.0
-    spline: object = None
-
-    @property
-    def degree(self) -> int:
-        """Bezier degree M (0 for a spline)."""
-        return 0 if self.a is None else self.a.shape[1] - 1
 
 
 @dataclass
@@ -129,7 +96,12 @@ class StepResult:
 
 
 class ClosedLoop:
-    """The biped under the virtual-constraint controller.
+    """The biped under the virtual-constraint controller, step by step.
+
+    The controller (``controller``, a
+    :class:`~spacegaits_ocp.models.biped_controller.VirtualConstraintController`) gives the
+    right-hand side (:meth:`rhs`), its outputs and inputs; the step integration, its
+    touchdown, scuff and fall events and the impact map are here.
 
     Parameters
     ----------
@@ -148,46 +120,23 @@ class ClosedLoop:
     def __init__(self, model: BipedModel, hzd: BipedHZDModel | None, vc: VirtualConstraints, p: np.ndarray,
                  step_length: float, eps: float = EPSILON):
         self.model, self.hzd, self.vc, self.p = model, hzd, vc, np.asarray(p, float)
-        self._affine = build_affine_dynamics(model) if vc.spline is not None else None
+        self.controller = VirtualConstraintController(model, hzd, vc, self.p, eps)
         self.x_touchdown = TOUCHDOWN_AHEAD * step_length
         self.l0 = float(self.p[PARAM_NAMES.index("leg_length")])
         self.scuff = SCUFF_DEPTH * self.l0
-        self.gains = gains(eps)
-        self._args = (vc.a, vc.theta_plus, vc.theta_minus, self.gains, self.p)
-
-    def _spline_feedback(self, x):
-        """(xdot, u, y, dy) of the same feedback law with h_d a spline (numpy)."""
-        q, dq = x[:5], x[5:]
-        th, thd = q[4], dq[4]
-        sp = self.vc.spline
-        h, dh, ddh = sp(th), sp(th, 1), sp(th, 2)
-        f0, B = (np.array(v) for v in self._affine(q, dq, self.p))
-        f0 = f0.ravel()
-        y = q[:4] - h
-        dy = dq[:4] - dh * thd
-        Lf = f0[:4] - dh * f0[4] - ddh * thd**2
-        LgLf = B[:4] - np.outer(dh, B[4])
-        u = np.linalg.solve(LgLf, -self.gains[0] * y - self.gains[1] * dy - Lf)
-        return np.r_[dq, f0 + B @ u], u, y, dy
+        self.gains = self.controller.gains
 
     def rhs(self, _t, x):
-        if self.vc.spline is not None:
-            return self._spline_feedback(x)[0]
-        return np.asarray(self.hzd.closed_loop(x, *self._args)[0]).ravel()
+        """(10,) xdot of the closed loop at state x (the controller's)."""
+        return self.controller.closed_loop(x)
 
     def outputs(self, x: np.ndarray) -> np.ndarray:
         """(8,) y and dy at state x (10,)."""
-        if self.vc.spline is not None:
-            return np.r_[self._spline_feedback(x)[2:]]
-        return np.concatenate([np.array(v).ravel() for v in self.hzd.controller(x, *self._args)[1:]])
+        return self.controller.outputs(x)
 
     def inputs(self, x: np.ndarray) -> np.ndarray:
         """(4, n) feedback inputs at states (10, n)."""
-        n = x.shape[1]
-        if self.vc.spline is not None:
-            return np.column_stack([self._spline_feedback(x[:, i])[1] for i in range(n)])
-        f = self.hzd.closed_loop.map(n)
-        return np.array(f(x, *self._args)[1])
+        return self.controller.inputs(x)
 
     def swing_foot(self, x) -> np.ndarray:
         return np.array(self.model.kinematics(x=x, p=self.p)["swing_foot"]).ravel()
@@ -491,8 +440,6 @@ def load_gait(result_dir: Path) -> SolvedGait:
 
 def _actuator_limits(summary: dict) -> dict:
     """The [actuators] table of the result's problem file (its defaults when it cannot be read)."""
-    from spacegaits_ocp.problem import SCHEMA, load
-
     path = summary.get("problem_file")
     if path and Path(path).is_file():
         try:
@@ -500,30 +447,6 @@ def _actuator_limits(summary: dict) -> dict:
         except InputError:
             pass
     return {k: v.default for k, v in SCHEMA["actuators"].items()}
-
-
-#: Quintic interpolating spline (h_d and its first two derivatives enter the feedback: a
-#: cubic spline's jumps in the third derivative at every knot cost DOP853 ~50 000 right-hand
-#: sides a step) through every FIT_STRIDE-th sample of the step.
-FIT_ORDER = 5
-FIT_STRIDE = 3
-
-
-def fit_virtual_constraints(X: np.ndarray) -> VirtualConstraints:
-    """Virtual constraints through a sampled step X (10, n): a quintic interpolating spline of
-    q1..q4 against theta = q5 through every FIT_STRIDE-th sample (and the last), samples with
-    non-increasing theta dropped.  ``fit_error`` is its largest deviation from all samples."""
-    from scipy.interpolate import make_interp_spline
-
-    keep = np.r_[True, np.diff(X[4]) > 1e-9]
-    X = X[:, keep]
-    if X.shape[1] < 2 * (FIT_ORDER + 1):
-        raise InputError("trajectory.csv", "q5", "too few increasing samples",
-                         "theta = q5 strictly increasing over the step")
-    idx = np.unique(np.r_[np.arange(0, X.shape[1], FIT_STRIDE), X.shape[1] - 1])
-    sp = make_interp_spline(X[4, idx], X[:4, idx].T, k=FIT_ORDER)
-    return VirtualConstraints(a=None, theta_plus=float(X[4, 0]), theta_minus=float(X[4, -1]), source="fit",
-                              fit_error=float(np.max(np.abs(sp(X[4]).T - X[:4]))), spline=sp)
 
 
 #: Perturbation of the initial state for the convergence run: relative change of dq5 and
@@ -652,12 +575,11 @@ def simulate_result_dir(result_dir: Path, steps: int = 65, out: Path | None = No
         for r in rows:
             w.writerow([r[0]] + [f"{v:.10g}" for v in r[1:]])
     files = ["simulation.json", "simulation.csv"]
+    # lazy: matplotlib (the plots) only when a simulation is written
     from spacegaits_ocp.plots.biped_simulation import write_simulation_plots
 
     files += [f.name for f in write_simulation_plots(rows, header, result, out)]
     result["files"] = files
-    from spacegaits_ocp.outputs import _clean
-
     result = _clean(result)
     (out / "simulation.json").write_text(json.dumps(result, indent=2) + "\n")
     return result
