@@ -42,7 +42,7 @@ import casadi as ca
 from spacegaits_ocp.fast_function import FastFunction
 from spacegaits_ocp.models.virtual_leg import PARAM_ROLES, VirtualLegModel
 
-#: Output names of :func:`phase_function`, in order.
+#: Output names of :func:`build_phase_function`, in order.
 OUTPUT_NAMES = ("xdot", "vfdot", "hip_rate", "damper_power", "leg_force", "grf", "foot", "com", "com_velocity",
                 "energy", "leg_rate")
 
