@@ -7,7 +7,7 @@ positioning in flight, and -- unless ``--open-loop`` -- the seed's per-flight
 update of the touchdown angles and stance torques, an LQR on the linearised
 apex-to-apex map) on the terrain (default: the optimiser's flat rigid
 ground) for ``--strides`` strides or until a fall or a slip
-(:mod:`spacegaits_ocp.simulate.quadruped_hybrid`).  ``biped``: the
+(:mod:`spacegaits_ocp.simulate.quadruped.hybrid`).  ``biped``: the
 closed-loop virtual-constraint simulation (:func:`~spacegaits_ocp.simulate.biped_closed_loop.simulate_result_dir`).
 
 Writes into ``--out`` (default ``RESULT_DIR/simulation/``): ``simulation.csv``,
@@ -102,13 +102,11 @@ def run(args) -> int:
         terrain = load_terrain(terrain_file)
     if args.pd_frequency is not None and not args.pd_frequency > 0:
         raise InputError(SOURCE, "--pd-frequency", args.pd_frequency, "a frequency > 0 rad/s")
+    from spacegaits_ocp.models.quadruped_reference import reference_from_record
     from spacegaits_ocp.records.quadruped import load_result
-    from spacegaits_ocp.simulate.quadruped_hybrid import SimulationSettings
-    from spacegaits_ocp.simulate.quadruped_reference import reference_from_record
-    from spacegaits_ocp.simulate.quadruped_setup import (
-        simulate_reference,
-        write_simulation,
-    )
+    from spacegaits_ocp.simulate.quadruped.files import write_simulation
+    from spacegaits_ocp.simulate.quadruped.run import simulate_reference
+    from spacegaits_ocp.simulate.quadruped.settings import SimulationSettings
 
     record = load_result(result_dir)
     reference = reference_from_record(record)

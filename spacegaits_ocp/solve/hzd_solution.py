@@ -6,7 +6,7 @@ independently integrated zero dynamics (scipy DOP853, rtol 1e-12) on the Bezier
 constraint surface.  The many numeric evaluations of the extraction and the checks
 (zero dynamics, closed loop, passive stance, samples on the surface) use the same
 Functions compiled to C without derivatives (:class:`CheckFunctions`) and buffered calls
-(:class:`~spacegaits_ocp.simulate.fast_function.FastFunction`).
+(:class:`~spacegaits_ocp.fast_function.FastFunction`).
 """
 
 from __future__ import annotations
@@ -18,9 +18,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from spacegaits_ocp.costs import energy_integrand
+from spacegaits_ocp.fast_function import FastFunction
 from spacegaits_ocp.models.biped import RELABEL, BipedModel
 from spacegaits_ocp.models.biped_hzd import BipedHZDModel
-from spacegaits_ocp.simulate.fast_function import FastFunction
 from spacegaits_ocp.solution import Solution, SolverInfo
 from spacegaits_ocp.transcription.hzd import BipedHZDOCP
 from spacegaits_ocp.transcription.kernels import compiled_kernel
@@ -188,7 +188,7 @@ class HZDSolution(Solution):
 
 class _ZeroDynamicsRHS:
     """theta_ddot of the zero dynamics at (theta, theta_dot) for fixed coefficients, by buffered
-    evaluation (:class:`~spacegaits_ocp.simulate.fast_function.FastFunction`: ~3 us a call
+    evaluation (:class:`~spacegaits_ocp.fast_function.FastFunction`: ~3 us a call
     instead of ~60 us for a plain Function call)."""
 
     def __init__(self, hzd: BipedHZDModel, a, theta_plus, theta_minus, p, fn=None):

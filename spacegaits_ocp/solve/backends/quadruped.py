@@ -2,7 +2,7 @@
 ``"quadruped_coronal"``, ``transcription.method = "collocation"``).
 
 :func:`quadruped_setup` turns a problem file into the transcription's settings and model
-parameters; the NLP is :class:`~spacegaits_ocp.transcription.quadruped_gait.QuadrupedGaitOCP`
+parameters; the NLP is :class:`~spacegaits_ocp.transcription.quadruped.nlp.QuadrupedGaitOCP`
 over the file's contact sequence; the guesses are its SLIP-like default and seeded
 variations; the checks are :func:`~spacegaits_ocp.solve.checks.quadruped.check_stride`; while
 the re-integration error exceeds ``checks.state_tolerance`` the failing phases' worst
@@ -27,7 +27,8 @@ from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagitta
 from spacegaits_ocp.solve.backends.base import Backend
 from spacegaits_ocp.solve.checks.quadruped import check_stride, phase_rhs
 from spacegaits_ocp.transcription.mesh import refine
-from spacegaits_ocp.transcription.quadruped_gait import QuadrupedGaitOCP, QuadrupedGaitSettings
+from spacegaits_ocp.transcription.quadruped.nlp import QuadrupedGaitOCP
+from spacegaits_ocp.transcription.quadruped.settings import QuadrupedGaitSettings
 
 #: Named soils of ``environment.soil`` (``custom`` reads the ``[soil]`` table).  ``seed_demo``:
 #: the seed's impact demonstration (Fig. 9: K = 30000, B = 1.5 * 0.5 * K, Hertzian n = 3/2).

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from spacegaits_ocp.simulate.fast_function import FastFunction
+from spacegaits_ocp.fast_function import FastFunction
 from spacegaits_ocp.simulate.reintegrate import integrate_passive, reintegrate
 from spacegaits_ocp.solution import Solution
 from spacegaits_ocp.solve.result import Check, CheckReport
@@ -114,7 +114,7 @@ def passive_energy_check(sol: Solution, tolerance: float, ode=None) -> Check:
     """Drift of T + V over a passive (u = 0) stance from the gait's initial state, for any k.
 
     ``ode``: the stance ODE Function to integrate (default the model's; e.g. its compiled copy),
-    evaluated through a buffer (:class:`~spacegaits_ocp.simulate.fast_function.FastFunction`).
+    evaluated through a buffer (:class:`~spacegaits_ocp.fast_function.FastFunction`).
     """
     stance, p = sol.model.stance, sol.p
     fast = FastFunction(ode if ode is not None else stance.ode)

@@ -17,11 +17,12 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import simpson
 
+from spacegaits_ocp.fast_function import FastFunction
 from spacegaits_ocp.models.biped import BipedModel
+from spacegaits_ocp.models.biped_controller import VirtualConstraints
 from spacegaits_ocp.models.biped_hzd import BipedHZDModel
 from spacegaits_ocp.problem import Problem
-from spacegaits_ocp.simulate.biped_closed_loop import ClosedLoop, VirtualConstraints
-from spacegaits_ocp.simulate.fast_function import FastFunction
+from spacegaits_ocp.simulate.biped_closed_loop import ClosedLoop
 from spacegaits_ocp.solve.checks.biped import impact_momentum_check, impulse_checks, passive_energy_check
 from spacegaits_ocp.solve.hzd_solution import SAMPLE_INTERVALS, HZDSolution, check_functions, mapped
 from spacegaits_ocp.solve.result import Check, CheckReport

@@ -1,4 +1,4 @@
-"""Fast numeric evaluation of a CasADi Function from numpy (for simulators).
+"""Fast numeric evaluation of a CasADi Function from numpy (simulators, checks, controllers).
 
 A plain ``fn(x, u, p)`` call converts every argument to a ``DM`` and costs about
 60 us on this machine; :meth:`casadi.Function.buffer` evaluates into

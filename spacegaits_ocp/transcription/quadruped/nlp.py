@@ -20,7 +20,8 @@ below uses the sagittal names).  The coronal stride is laterally periodic
 (L = 0); its forward speed v_f (out of the plane) only sets the distance
 D = v_f T of the costs.  A soil enters as k_eq = k k_g / (k + k_g) and
 c_eq = c c_g / (c + c_g) in p (the design variable stays the leg's k).
-The stride is a cyclic phase sequence (:data:`SEQUENCES` or any list with
+The stride is a cyclic phase sequence
+(:data:`~spacegaits_ocp.transcription.quadruped.settings.SEQUENCES` or any list with
 transitions in the model) transcribed by
 :class:`~spacegaits_ocp.transcription.multiphase.MultiphaseOCP` (see its
 Notation for T_j, X_j, p_j, L).  One rest length l0 serves both VLegs.
@@ -102,7 +103,6 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -115,293 +115,24 @@ from spacegaits_ocp.models.quadruped_coronal import CoronalParameters, coronal_m
 from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
 from spacegaits_ocp.models.virtual_leg import VirtualLegModel
 from spacegaits_ocp.transcription.collocation import CollocationScheme, GridScales
-from spacegaits_ocp.transcription.multiphase import (
-    MultiphaseOCP,
-    PhaseSetup,
-    PhaseValues,
-    validate_sequence,
-)
+from spacegaits_ocp.transcription.multiphase import MultiphaseOCP, PhaseSetup
 from spacegaits_ocp.transcription.nlp import NLP, WARM_OPTIONS, NLPResult
+from spacegaits_ocp.transcription.quadruped.guess import (
+    GuessShape,
+    default_shape,
+    guess_from_result,
+    guess_from_shape,
+    random_shape,
+    shape_durations,
+)
+from spacegaits_ocp.transcription.quadruped.result import QuadrupedGaitResult
+from spacegaits_ocp.transcription.quadruped.settings import QuadrupedGaitSettings
 
-#: Named phase sequences of one stride (the last phase is followed by the first).
-SEQUENCES: dict[str, tuple[str, ...]] = {
-    "bound": ("rear_stance", "flight", "front_stance", "flight"),
-    "bound_double": ("rear_stance", "double_stance", "front_stance", "flight"),
-    "pronk": ("double_stance", "flight"),
-}
-#: Named sequences of the coronal model (left / right VLegs).
-CORONAL_SEQUENCES: dict[str, tuple[str, ...]] = {
-    "pace": ("left_stance", "flight", "right_stance", "flight"),
-    "pace_double": ("left_stance", "double_stance", "right_stance", "flight"),
-    "pronk": ("double_stance", "flight"),
-}
-MODELS = ("sagittal", "coronal")
-COSTS = ("seed", "J1", "J2", "J3")
-DESIGN_MODES = ("free", "fixed")
-DESIGN_NAMES = ("k", "l0", "d")
-COMPILE_MODES = ("auto", "never")
 #: Parameter roles folded into the compiled interval Functions as constants: the robot's
 #: mass properties and friction.  Design (stiffness, damping, rest lengths, half distance),
 #: environment (gravity, incline, terrain) and the feet stay inputs, so that one library
 #: per phase serves every design, body, slope and mesh of the same robot.
 FOLDED_ROLES = ("body_mass", "body_inertia", "leg_mass", "leg_inertia", "leg_com", "friction")
-#: Seed eq. (24): bounds of the design variables.
-STIFFNESS_BOUNDS = (100.0, 20000.0)  # [N/m]
-REST_LENGTH_BOUNDS = (0.20, 0.40)  # [m]
-HALF_DISTANCE_BOUNDS = (0.20, 0.30)  # [m]
-#: Seed eq. (24): l0 + 0.01 <= h_des <= l0 + 0.10 [m].
-APEX_ABOVE_REST_LENGTH = (0.01, 0.10)
-#: Seed eq. (24): 0.1 <= xdot_des <= 5.0 [m/s].
-SPEED_BOUNDS = (0.1, 5.0)
-#: Seed eq. (25): start of the design variables (k [N/m], l0 [m], d [m]).
-SEED_DESIGN_START = (6000.0, 0.25, 0.20)
-
-
-@dataclass
-class QuadrupedGaitSettings:
-    """Settings of one quadruped gait problem (defaults: the seed's section 5.4).
-
-    Attributes
-    ----------
-    phases : str or tuple of str
-        A name of :data:`SEQUENCES` or an explicit cyclic list of phase names.
-    model : str
-        ``"sagittal"`` (pitch, rear / front VLegs) or ``"coronal"`` (roll, left /
-        right VLegs; the stride is laterally periodic, stride length 0, and
-        ``speed`` is the out-of-plane forward speed that turns the costs into
-        per-distance values).
-    body : str
-        Celestial body (:mod:`spacegaits_ocp.bodies`); sets g.
-    gravity : float or None
-        g [m/s^2] overriding the body's (None: the body's).
-    slope : float or None
-        Ground inclination [rad] overriding the parameters' phi / omega.
-    ground_compliance : tuple of float or None
-        (k_g [N/m], c_g [N s/m]) of a linearised soil: the dynamics use the leg
-        and the ground in series, k_eq = k k_g / (k + k_g), c_eq likewise
-        (spec contact.md, seed 3.4.5).  None: rigid ground.
-    fixed_design : tuple of str
-        With ``design = "free"``: names among ``k``, ``l0``, ``d`` held at their
-        ``design_start`` values (the others stay free).
-    gamma : float
-        Weight of J1 in J3 = gamma J1 + J2 [-].
-    speed : float or None
-        Mean forward speed L / T [m/s]; None: free within ``speed_bounds``.
-    speed_bounds : tuple of float
-        [m/s] (seed eq. 24: 0.1 .. 5.0).
-    apex_height : float or None
-        CoM apex height in the apex flight [m] (Table 3: 0.32); None: free within
-        ``l0 + apex_above_rest_length``.
-    apex_phase : int or None
-        Index in the sequence of the flight phase whose apex is constrained;
-        None: the first flight phase (no apex constraint if there is none).
-    apex_above_rest_length : tuple of float
-        (low, high) [m]: l0 + low <= apex <= l0 + high (seed eq. 24).
-    design : str
-        ``"free"``: k, l0, d are decision variables within the bounds below;
-        ``"fixed"``: the values of the parameters (k, l0_rear, d).
-    stiffness_bounds, rest_length_bounds, half_distance_bounds : tuple of float
-        Seed eq. (24) [N/m], [m], [m].
-    design_start : tuple of float
-        (k, l0, d) initial guess when free (seed eq. 25).
-    cost : str
-        ``"seed"`` (mean |tau| summed over the hips, squared), ``"J1"``, ``"J2"``
-        or ``"J3"`` (see the module docstring).
-    passive : bool
-        Fix tau = 0 (a passive gait; the cost is then identically 0).
-    torque_max : float
-        |tau| bound per VLeg [N m].
-    escape_limit : bool
-        Bound the take-off speed by the body's escape velocity.
-    clearance : bool
-        Airborne feet stay above the terrain.
-    intervals : int or dict
-        Mesh intervals per phase (a dict maps phase names to counts, default 8).
-    symmetric : bool
-        Equal durations of phase j and phase j + n/2 (the two half strides mirror each
-        other: a symmetrical pace or bound); needs an even sequence whose second half
-        is the first with the legs swapped.
-    fractions : dict or None
-        Non-uniform meshes: phase index j in the sequence -> (N_j,) interval lengths as
-        fractions of the phase duration (overrides ``intervals`` for that phase).
-    scheme, degree : str, int
-        Collocation scheme and degree.  Default Radau, degree 4 with 8 intervals:
-        on the Earth bound (fixed design) re-integrating each phase with the
-        optimal torques differs from the collocated states by 1.1e-5 at most
-        (Radau 3 with 10 intervals: 1.4e-4; with 12: 6.5e-5).
-    duration_bounds : tuple of float
-        (min, max) duration of every phase [s].
-    ipopt : dict
-        Extra IPOPT options (override the defaults: ``max_iter`` 1000; for a
-        passive problem ``bound_relax_factor`` 0).
-    compile : str
-        ``"auto"``: the phases' interval Functions compiled to C when gcc is found
-        (:mod:`~spacegaits_ocp.transcription.kernels`, cached on disk; the first use of a
-        phase's model structure compiles it once); ``"never"``: the SX Functions.
-    """
-
-    phases: str | tuple[str, ...] = "bound"
-    model: str = "sagittal"
-    body: str = "Earth"
-    gravity: float | None = None
-    slope: float | None = None
-    ground_compliance: tuple[float, float] | None = None
-    fixed_design: tuple[str, ...] = ()
-    gamma: float = 0.0032
-    speed: float | None = 1.0
-    speed_bounds: tuple[float, float] = SPEED_BOUNDS
-    apex_height: float | None = 0.32
-    apex_phase: int | None = None
-    apex_above_rest_length: tuple[float, float] = APEX_ABOVE_REST_LENGTH
-    design: str = "free"
-    stiffness_bounds: tuple[float, float] = STIFFNESS_BOUNDS
-    rest_length_bounds: tuple[float, float] = REST_LENGTH_BOUNDS
-    half_distance_bounds: tuple[float, float] = HALF_DISTANCE_BOUNDS
-    design_start: tuple[float, float, float] = SEED_DESIGN_START
-    cost: str = "seed"
-    passive: bool = False
-    torque_max: float = 30.0
-    escape_limit: bool = False
-    clearance: bool = True
-    intervals: int | dict = 8
-    fractions: dict | None = None
-    symmetric: bool = False
-    scheme: str = "radau"
-    degree: int = 4
-    duration_bounds: tuple[float, float] = (0.005, 2.0)
-    ipopt: dict = field(default_factory=dict)
-    compile: str = "auto"
-
-    def named_sequences(self) -> dict[str, tuple[str, ...]]:
-        """The named sequences of this settings' model."""
-        return CORONAL_SEQUENCES if self.model == "coronal" else SEQUENCES
-
-    def sequence(self, model: VirtualLegModel, source: str = "command line", key: str = "phases") -> list[str]:
-        """The validated phase sequence."""
-        names = self.phases
-        named = self.named_sequences()
-        if isinstance(names, str):
-            if names not in named:
-                raise InputError(source, key, names, "one of " + ", ".join(named) + " or a list of phases")
-            names = named[names]
-        return validate_sequence(list(names), list(model.phases), lambda a, b: (a, b) in model.transitions,
-                                 source=source, key=key)
-
-    def validate(self, source: str = "command line") -> None:
-        """Raise :class:`InputError` for a bad setting."""
-        if self.cost not in COSTS:
-            raise InputError(source, "cost", self.cost, ", ".join(COSTS))
-        if self.model not in MODELS:
-            raise InputError(source, "model", self.model, ", ".join(MODELS))
-        if self.model == "coronal" and self.speed is None:
-            raise InputError(source, "speed", "free", "a forward speed > 0 m/s for the coronal model "
-                             "(it only normalises the costs: the motion is out of the plane)")
-        for n in self.fixed_design:
-            if n not in DESIGN_NAMES:
-                raise InputError(source, "fixed_design", n, ", ".join(DESIGN_NAMES))
-        if self.gravity is not None and not (np.isfinite(self.gravity) and self.gravity > 0):
-            raise InputError(source, "gravity", self.gravity, "> 0 m/s^2")
-        if self.design not in DESIGN_MODES:
-            raise InputError(source, "design", self.design, ", ".join(DESIGN_MODES))
-        if self.compile not in COMPILE_MODES:
-            raise InputError(source, "compile", self.compile, ", ".join(COMPILE_MODES))
-        if self.speed is not None and not (np.isfinite(self.speed) and self.speed > 0):
-            raise InputError(source, "speed", self.speed, "a speed > 0 m/s, or free")
-        if self.apex_height is not None and not (np.isfinite(self.apex_height) and self.apex_height > 0):
-            raise InputError(source, "apex_height", self.apex_height, "a height > 0 m, or free")
-        if not self.torque_max > 0:
-            raise InputError(source, "torque_max", self.torque_max, "> 0 N m")
-        lo, hi = self.duration_bounds
-        if not 0 < lo < hi:
-            raise InputError(source, "duration_bounds", self.duration_bounds, "0 < min < max [s]")
-        get_body(self.body, source=source)
-
-
-@dataclass
-class GuessShape:
-    """Knobs of the SLIP-like initial guess (varied by :meth:`QuadrupedGaitOCP.random_shape`).
-
-    Attributes
-    ----------
-    speed : float
-        Forward speed of the guess [m/s].
-    stance_factor : float
-        Stance time of each leg as a multiple of pi sqrt((m_t / 2) / k) [-].
-    apex_rise : float
-        Hip rise above touchdown height in each leg's air time [m] (sets the flight times).
-    k, l0, d : float
-        Design values of the guess [N/m], [m], [m].
-    pitch : float
-        Amplitude of an extra pitch oscillation over the stride [rad].
-    """
-
-    speed: float
-    stance_factor: float
-    apex_rise: float
-    k: float
-    l0: float
-    d: float
-    pitch: float = 0.0
-
-
-@dataclass
-class QuadrupedGaitResult:
-    """One solved quadruped gait.
-
-    Attributes
-    ----------
-    sequence : list of str
-        Phase names of the stride.
-    success : bool
-        IPOPT converged (``Solve_Succeeded`` / ``Solved_To_Acceptable_Level``).
-    status : str
-        IPOPT's return status.
-    iterations : int
-    solve_time, build_time : float
-        Wall times of the IPOPT call and of the NLP build [s].
-    durations : numpy.ndarray
-        (n,) phase durations [s].
-    k, l0, d : float
-        Stiffness [N/m], rest length [m], CoM-to-hip distance [m].
-    cost_name : str
-    cost : float
-        The minimised cost (``seed`` [N^2 m^2] or ``J1``).
-    costs : dict
-        Both costs evaluated on the solution: ``seed`` and ``J1``.
-    mean_abs_torque : float
-        1/T int sum |tau| dt [N m].
-    stride_time, stride_length, speed : float
-        T [s], L [m], L / T [m/s].
-    apex_height : float or None
-        Ballistic CoM apex of the apex flight [m].
-    max_violation : float
-        Largest constraint or bound violation.
-    phases : list of PhaseValues
-        Numeric trajectories per phase.
-    nlp : NLPResult
-    """
-
-    sequence: list[str]
-    success: bool
-    status: str
-    iterations: int
-    solve_time: float
-    build_time: float
-    durations: np.ndarray
-    k: float
-    l0: float
-    d: float
-    cost_name: str
-    cost: float
-    costs: dict
-    mean_abs_torque: float
-    stride_time: float
-    stride_length: float
-    speed: float
-    apex_height: float | None
-    max_violation: float
-    phases: list[PhaseValues] = field(repr=False, default_factory=list)
-    nlp: NLPResult | None = field(repr=False, default=None)
 
 
 def _sym(fn: ca.Function):
@@ -557,7 +288,7 @@ class QuadrupedGaitOCP:
             setups.append(PhaseSetup(
                 fractions=fr, duration_bounds=s.duration_bounds, duration_init=0.1,
                 x_bounds=self._state_bounds(ph), u_bounds=self._input_bounds(ph), path=path,
-                integrand=self._power_function(ph), scales=self._scales(ph, v_typ, tau_scale),
+                integrand=self.power_function(ph), scales=self._scales(ph, v_typ, tau_scale),
                 duration_scale=float(np.sum(typical))))
         shift_params = (self.role("foot_a_h"), self.role("foot_b_h"))
         # coronal: laterally periodic (no net sideways travel), L = 0
@@ -750,7 +481,7 @@ class QuadrupedGaitOCP:
             "quadruped_summary",
             ca.vertcat(seed_cost, J1, abs_exact / T, T, L, k, l0, d, J2, J3, *extra))
 
-    def _power_function(self, ph) -> ca.Function:
+    def power_function(self, ph) -> ca.Function:
         """``power(x, xdot, u, p) -> l`` (2,): hip powers tau_i (gamma_i_dot - theta_dot) [W]."""
         x, xdot, u, p = _sym(ph.outputs)
         out = ph.outputs(x=x, xdot=xdot, u=u, p=p)
@@ -885,308 +616,27 @@ class QuadrupedGaitOCP:
 
     # ------------------------------------------------------------- guesses
     def default_shape(self) -> GuessShape:
-        s, par = self.settings, self.params
-        if s.design == "free":
-            k, l0, d = s.design_start
-        else:
-            k, l0, d = par.k, self.value("rest_length_a"), self.value("half_distance")
-        if self.coronal:
-            v = 0.0  # no net travel in the coronal plane
-        else:
-            v = s.speed if s.speed is not None else 0.5 * (s.speed_bounds[0] + min(s.speed_bounds[1], 2.0))
-        h = s.apex_height if s.apex_height is not None else l0 + np.mean(s.apex_above_rest_length)
-        return GuessShape(speed=v, stance_factor=1.0, apex_rise=max(h - 0.97 * l0, 0.005), k=k, l0=l0, d=d)
+        """The default SLIP-like guess's knobs (:func:`~spacegaits_ocp.transcription.quadruped.guess.default_shape`)."""
+        return default_shape(self)
 
     def random_shape(self, rng: np.random.Generator) -> GuessShape:
-        """A seeded random variation of :meth:`default_shape`."""
-        base = self.default_shape()
-        s = self.settings
-        out = dataclasses.replace(
-            base,
-            stance_factor=float(rng.uniform(0.7, 1.4)),
-            apex_rise=float(base.apex_rise * rng.uniform(0.5, 1.5)),
-            pitch=float(rng.uniform(-0.1, 0.1)),
-        )
-        if s.speed is None:
-            out.speed = float(rng.uniform(s.speed_bounds[0], min(s.speed_bounds[1], 2.0)))
-        if s.design == "free":
-            if "k" not in s.fixed_design:
-                out.k = float(np.exp(rng.uniform(np.log(2000.0), np.log(10000.0))))
-                out.k = float(np.clip(out.k, *s.stiffness_bounds))
-            if "l0" not in s.fixed_design:
-                out.l0 = float(np.clip(base.l0 + rng.uniform(-0.02, 0.04), *s.rest_length_bounds))
-            if "d" not in s.fixed_design:
-                out.d = float(np.clip(base.d + rng.uniform(-0.02, 0.05), *s.half_distance_bounds))
-        return out
+        """A seeded random variation of :meth:`default_shape`
+        (:func:`~spacegaits_ocp.transcription.quadruped.guess.random_shape`)."""
+        return random_shape(self, rng)
 
     def shape_durations(self, shape: GuessShape) -> np.ndarray:
         """(n,) phase durations [s] of the guess :meth:`guess` makes of ``shape``."""
-        par = self.params
-        stance = [self.model.layout.stance_of(nm) for nm in self.sequence]
-        k_eq = float(self.equivalent(shape.k, par.c)[0])
-        Ts = shape.stance_factor * np.pi * np.sqrt(0.5 * par.total_mass / k_eq)
-        Ta = 2.0 * np.sqrt(2.0 * shape.apex_rise / max(self.g_n, 1e-9))
-        return self._guess_durations(stance, Ts, Ta, self.settings.duration_bounds)
+        return shape_durations(self, shape)
 
     def guess(self, shape: GuessShape | None = None) -> np.ndarray:
-        """Decision vector of a SLIP-like gait.
-
-        Each VLeg carries half the total mass on its own spring: its stance lasts
-        ``stance_factor * pi sqrt((m_t / 2) / k)`` (half a period of that
-        spring-mass); during its air time its hip flies ballistically and rises by
-        ``apex_rise``, which fixes the air time ``2 sqrt(2 apex_rise / g_n)`` and so
-        the flight phases' durations.  The feet land symmetrically about the
-        hip's mid-stance position with the leg at l0; the body's height and pitch
-        follow from the two hips; airborne legs swing from lift-off to touchdown
-        angle on a cosine.  Inputs 0; A0 from the model's ode.
-        """
-        shape = shape or self.default_shape()
-        s, par = self.settings, self.params
-        g_n = self.g_n
-        seq = self.sequence
-        n = len(seq)
-        stance = [self.model.layout.stance_of(nm) for nm in seq]
-        dur = self.shape_durations(shape)
-        T = float(np.sum(dur))
-        starts = np.r_[0.0, np.cumsum(dur)[:-1]]
-        v, l0, d = shape.speed, shape.l0, shape.d
-        L = v * T
-        legs = self.model.layout.legs
-        sign = {legs[0]: -1.0, legs[1]: 1.0}
-        info = {(leg, j): self._leg_schedule(stance, dur, i, j) for i, leg in enumerate(legs) for j in range(n)}
-
-        def touchdown_geometry(Tst):
-            half = min(0.5 * v * Tst, 0.9 * l0)
-            return np.sqrt(l0**2 - half**2), np.arcsin(half / l0)
-
-        def leg_height_angle(leg, j, t):
-            """Hip height [m] and, when airborne, leg angle [rad] of a leg at stride time t in phase j."""
-            sch = info[(leg, j)]
-            if sch is None:  # never lands: leg vertical, hip at l0 + rise
-                return l0 + shape.apex_rise, 0.0
-            if sch["stance"]:
-                y_td, _ = touchdown_geometry(sch["T_stance"])
-                vy = 0.5 * g_n * sch["T_air_next"]
-                A = min(vy * sch["T_stance"] / np.pi, 0.3 * y_td)
-                return y_td - A * np.sin(np.pi * (t - sch["t_td"]) / sch["T_stance"]), None
-            y_lo, g_lo = touchdown_geometry(sch["T_stance_prev"])
-            y_td, g_td = touchdown_geometry(sch["T_stance_next"])
-            Ta_ = sch["T_air"]
-            since = t - sch["t_lo"]
-            vy = (y_td - y_lo) / Ta_ + 0.5 * g_n * Ta_
-            y = y_lo + vy * since - 0.5 * g_n * since**2
-            blend = 0.5 * (1.0 - np.cos(np.pi * since / Ta_))
-            return y, -g_lo + (g_lo + g_td) * blend
-
-        def state(ph, j, t):
-            yr = leg_height_angle(legs[0], j, t)[0]
-            yf = leg_height_angle(legs[1], j, t)[0]
-            th = np.arcsin(np.clip((yf - yr) / (2 * d), -0.9, 0.9)) + shape.pitch * np.sin(2 * np.pi * t / T)
-            q = [v * t, 0.5 * (yr + yf), th]
-            q += [leg_height_angle(leg, j, t)[1] for leg in ph.airborne_legs]
-            return np.array(q)
-
-        def state_and_rate(ph, j, t, eps=1e-6):
-            q = state(ph, j, t)
-            qd = (state(ph, j, t + eps) - state(ph, j, t - eps)) / (2 * eps)
-            return np.r_[q, qd]
-
-        def foot_x(leg, j):
-            """Landing point along the ground: the hip's position at mid-stance."""
-            sch = info[(leg, j)]
-            return v * (sch["t_td"] + 0.5 * sch["T_stance"]) + sign[leg] * d
-
-        ocp = self.ocp
-        vals = {}
-        if s.design == "free":
-            vals.update(k=shape.k, l0=shape.l0, d=shape.d)
-        pvec = par.to_vector()
-        pvec[self._pidx("k")], pvec[self._pidx("c")] = (float(v_) for v_ in self.equivalent(
-            shape.k if s.design == "free" else par.k, par.c))
-        if s.design == "free":
-            pvec[self._pidx(self.role("rest_length_a"))] = pvec[self._pidx(self.role("rest_length_b"))] = l0
-            pvec[self._pidx(self.role("half_distance"))] = d
-        vals["durations"] = dur
-        vals["stride_length"] = L
-        phase_states = []
-        for j, ph in enumerate(self.phases):
-            grid = ocp.grids[j]
-            times = grid.times(dur[j])
-            tm = starts[j] + times["mesh"]
-            tc = starts[j] + times["collocation"]
-            Xm = np.column_stack([state_and_rate(ph, j, t) for t in tm])
-            Xc = np.column_stack([state_and_rate(ph, j, t) for t in tc])
-            N = grid.N
-            pj = pvec.copy()
-            for ab, leg in zip("ab", legs):
-                if leg in ph.stance_legs:
-                    pj[self._pidx(self.role(f"foot_{ab}_h"))] = foot_x(leg, j)
-                    pj[self._pidx(self.role(f"foot_{ab}_v"))] = self.value(f"ground_{ab}")
-            U = np.zeros((2, N))
-            A0 = np.array(ph.ode.map(N)(Xm[:, :N], U, np.tile(pj[:, None], N)))
-            bad = ~np.all(np.isfinite(A0), axis=0)
-            if np.any(bad):  # massless airborne leg: the ode is singular; use the guess's rates
-                fd = np.column_stack([
-                    (state_and_rate(ph, j, t + 1e-5) - state_and_rate(ph, j, t - 1e-5)) / 2e-5 for t in tm[:N]])
-                A0[:, bad] = fd[:, bad]
-            st = {"X": Xm, "Xc": Xc, "U": U, "A0": A0}
-            if not self.scheme.end_is_collocated:
-                st["A1"] = np.array(ph.ode.map(N)(Xm[:, 1:], U, np.tile(pj[:, None], N)))
-                st["A1"][~np.isfinite(st["A1"])] = 0.0
-            phase_states.append(st)
-            if j == 0 and ocp.cyclic:
-                vals["cyclic_params"] = pj[ocp.cyclic]
-        ocp.guess_vector(vals, phase_states)
-        return self.nlp.vector(vals)
-
-    def _slack_guess(self, vals: dict, inputs: list[np.ndarray], durations: np.ndarray,
-                     powers: list[np.ndarray] | None = None) -> None:
-        """Values of the cost slacks consistent with the inputs U_j (nu, N_j) (and the hip
-        powers at the collocation points, for J2 / J3)."""
-        s, ocp = self.settings, self.ocp
-        if s.passive:
-            return
-        if s.cost == "seed":
-            run, total = 0.0, 0.0
-            for j, U in enumerate(inputs):
-                pre = ocp.prefix(j)
-                h = durations[j] * ocp.setups[j].fractions
-                vals[f"{pre}.tau_pos"] = np.maximum(U, 0.0)
-                vals[f"{pre}.tau_neg"] = np.maximum(-U, 0.0)
-                run = run + np.cumsum(h * np.abs(U).sum(axis=0))
-                vals[f"{pre}.abs_torque_integral"] = run[None, :]
-                run = float(run[-1])
-                total = run
-            vals["mean_abs_torque"] = total / float(np.sum(durations))
-        elif s.cost in ("J2", "J3") and powers is not None:
-            for j, P in enumerate(powers):
-                pre = ocp.prefix(j)
-                vals[f"{pre}.power_pos"] = np.maximum(P, 0.0)
-                vals[f"{pre}.power_neg"] = np.maximum(-P, 0.0)
+        """Decision vector of a SLIP-like gait
+        (:func:`~spacegaits_ocp.transcription.quadruped.guess.guess_from_shape`)."""
+        return guess_from_shape(self, shape)
 
     def guess_from_result(self, res: QuadrupedGaitResult) -> np.ndarray:
-        """Decision vector of this NLP from a solution of the same problem on another mesh.
-
-        States are interpolated (linearly, over the old mesh and collocation points) to
-        this mesh's points, each new interval takes the old input at its midpoint, A0
-        (A1) follow from the model's ode, and the cost slacks from the inputs.
-        """
-        ocp = self.ocp
-        vals = {}
-        if self.settings.design == "free":
-            vals.update(k=res.k, l0=res.l0, d=res.d)
-        vals["durations"] = res.durations
-        vals["stride_length"] = res.stride_length
-        if ocp.cyclic:
-            vals["cyclic_params"] = res.phases[0].p[ocp.cyclic]
-        phase_states, inputs, powers = [], [], []
-        for j, (ph, v) in enumerate(zip(self.phases, res.phases)):
-            grid = ocp.grids[j]
-            t_old = np.r_[v.mesh_times, v.collocation_times]
-            X_old = np.hstack([v.X, v.Xc])
-            order = np.argsort(t_old, kind="stable")
-            t_old, X_old = t_old[order], X_old[:, order]
-            times = grid.times(v.duration)
-
-            def interp(t, t_old=t_old, X_old=X_old):
-                return np.vstack([np.interp(t, t_old, row) for row in X_old])
-
-            Xm, Xc = interp(times["mesh"]), interp(times["collocation"])
-            N = grid.N
-            mid = 0.5 * (times["mesh"][:-1] + times["mesh"][1:])
-            k_old = np.clip(np.searchsorted(v.mesh_times, mid, side="right") - 1, 0, v.U.shape[1] - 1)
-            U = v.U[:, k_old]
-            P = np.tile(v.p[:, None], N)
-            A0 = np.array(ph.ode.map(N)(Xm[:, :N], U, P))
-            fd = np.gradient(Xm, times["mesh"], axis=1)[:, :N]
-            A0[~np.isfinite(A0)] = fd[~np.isfinite(A0)]
-            st = {"X": Xm, "Xc": Xc, "U": U, "A0": A0}
-            if not self.scheme.end_is_collocated:
-                A1 = np.array(ph.ode.map(N)(Xm[:, 1:], U, P))
-                A1[~np.isfinite(A1)] = 0.0
-                st["A1"] = A1
-            phase_states.append(st)
-            inputs.append(U)
-            d = self.scheme.degree
-            Uc = np.repeat(U, d, axis=1)
-            pw = self._power_function(ph).map(N * d)(Xc, np.zeros_like(Xc), Uc, np.tile(v.p[:, None], N * d))
-            powers.append(np.array(pw))
-        ocp.guess_vector(vals, phase_states)
-        self._slack_guess(vals, inputs, res.durations, powers)
-        return self.nlp.vector(vals)
-
-    @staticmethod
-    def _leg_schedule(stance, dur, i: int, j: int) -> dict | None:
-        """Where phase j lies in leg i's stance/air cycle (stride times, unwrapped).
-
-        Returns None when the leg never touches down; otherwise, in stance:
-        ``t_td`` and ``T_stance`` of the stance block containing phase j and
-        ``T_air_next`` of the air block after it; airborne: ``t_lo``, ``T_air``
-        of the air block and the durations of the stance blocks before and after.
-        """
-        n = len(stance)
-        if not any(st[i] for st in stance):
-            return None
-        starts = np.r_[0.0, np.cumsum(dur)[:-1]]
-        T = float(np.sum(dur))
-
-        def start(k):  # unwrapped start time of phase index k (any integer)
-            return starts[k % n] + T * (k // n)
-
-        def block_around(k, value):
-            """Unwrapped [first, last] phase indices of the run of stance[.][i] == value containing k."""
-            a = k
-            while stance[(a - 1) % n][i] == value and k - a < n:
-                a -= 1
-            b = k
-            while stance[(b + 1) % n][i] == value and b - k < n:
-                b += 1
-            return a, b
-
-        if stance[j][i]:
-            a, b = block_around(j, True)
-            t_td, t_lo = start(a), start(b + 1)
-            a2, b2 = block_around(b + 1, False)
-            return {"stance": True, "t_td": t_td, "T_stance": t_lo - t_td, "T_air_next": start(b2 + 1) - start(a2)}
-        a, b = block_around(j, False)
-        t_lo, t_td = start(a), start(b + 1)
-        pa, pb = block_around(a - 1, True)
-        na, nb = block_around(b + 1, True)
-        return {"stance": False, "t_lo": t_lo, "T_air": t_td - t_lo, "T_stance_prev": start(pb + 1) - start(pa),
-                "T_stance_next": start(nb + 1) - start(na)}
-
-    @staticmethod
-    def _guess_durations(stance, Ts, Ta, bounds) -> np.ndarray:
-        """Phase durations: each leg's stance block lasts about Ts, its air time about Ta.
-
-        Stance phases start at Ts; each leg's stance blocks are rescaled in turn
-        to last Ts (a few sweeps settle phases shared by both legs); the flight
-        phases (all equal) then make up each leg's air time Ta on average.
-        """
-        n = len(stance)
-        flight = np.array([not any(st) for st in stance])
-        dur = np.where(flight, 0.0, Ts)
-        blocks = []
-        for i in range(2):
-            for j in range(n):
-                if stance[j][i] and not stance[j - 1][i]:
-                    idx, jj = [], j
-                    while stance[jj % n][i] and len(idx) < n:
-                        idx.append(jj % n)
-                        jj += 1
-                    blocks.append((i, idx))
-        for _ in range(20):
-            for _, idx in blocks:
-                dur[idx] *= Ts / dur[idx].sum()
-        if flight.any():
-            nf = int(flight.sum())
-            est = []
-            for i in range(2):
-                air_fixed = sum(dur[j] for j in range(n) if not stance[j][i] and not flight[j])
-                nblocks = max(1, sum(1 for b in blocks if b[0] == i))
-                est.append((Ta * nblocks - air_fixed) / nf)
-            dur[flight] = max(float(np.mean(est)), 0.02)
-        return np.clip(dur, bounds[0] * 1.01, bounds[1] * 0.99)
+        """Decision vector of this NLP from a solution of the same problem on another mesh
+        (:func:`~spacegaits_ocp.transcription.quadruped.guess.guess_from_result`)."""
+        return guess_from_result(self, res)
 
     # --------------------------------------------------------------- solve
     def ipopt_options(self, warm: bool = False) -> dict:
@@ -1281,12 +731,8 @@ def solve_bound(settings: QuadrupedGaitSettings | None = None, params: SagittalP
 
 
 __all__ = [
-    "COSTS",
-    "SEQUENCES",
-    "GuessShape",
+    "FOLDED_ROLES",
     "QuadrupedGaitOCP",
-    "QuadrupedGaitResult",
-    "QuadrupedGaitSettings",
     "solve_bound",
     "solve_gait",
 ]
