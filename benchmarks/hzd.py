@@ -27,7 +27,7 @@ from spacegaits_ocp.problem import load
 from spacegaits_ocp.shipped import PROBLEM_DIR, resolve_problem
 from spacegaits_ocp.solve import backend_named, solve
 from spacegaits_ocp.solve.hzd_solution import check_functions
-from spacegaits_ocp.transcription.biped_gait import robot_parameters
+from spacegaits_ocp.transcription.biped_common import robot_parameters
 from spacegaits_ocp.transcription.hzd import hzd_kernels
 
 

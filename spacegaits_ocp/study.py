@@ -745,7 +745,7 @@ def _warm_hzd_kernels(progress) -> None:
     from spacegaits_ocp import problem as problem_file
     from spacegaits_ocp.models.biped import build_biped
     from spacegaits_ocp.models.biped_hzd import build_biped_hzd
-    from spacegaits_ocp.transcription.biped_gait import robot_parameters
+    from spacegaits_ocp.transcription.biped_common import robot_parameters
     from spacegaits_ocp.transcription.hzd import hzd_kernels
 
     prob = problem_file.load(resolve_problem(FIG2_HZD_PROBLEMS["J1"]))

@@ -182,7 +182,7 @@ def test_quadruped_with_changes_keeps_free_values():
 
 def test_biped_gravity_and_slope_come_from_the_environment():
     from spacegaits_ocp.bodies import get_body
-    from spacegaits_ocp.transcription.biped_gait import robot_parameters
+    from spacegaits_ocp.transcription.biped_common import robot_parameters
 
     moon = from_dict({"environment": {"body": "moon", "slope": 10.0}})
     par = robot_parameters(moon)

@@ -36,7 +36,7 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
-from spacegaits_ocp.models.phase import Phase
+from spacegaits_ocp.models.phase import ImplicitTransition, Phase
 
 #: Entries of the parameter vector p, in order.
 PARAM_NAMES = (
@@ -158,6 +158,10 @@ class BipedModel:
         swing_foot_velocity, com_velocity)``, positions (2,) [m] and velocities [m/s].
     forward_dynamics : casadi.Function
         ``forward_dynamics(q, dq, u, p) -> ddq``.
+    impact_transition : ImplicitTransition
+        The impact as a transition of the stride with its own variables ``dqe_plus`` (7,) and
+        ``impulse`` (2,): ``residual(x, dqe_plus, impulse, p)`` (:attr:`impact_residual`) and
+        ``post(x, dqe_plus, impulse) -> (x_plus, lifted_foot_velocity)``.
     """
 
     stance: Phase
@@ -167,6 +171,7 @@ class BipedModel:
     angular_momentum: ca.Function
     kinematics: ca.Function
     forward_dynamics: ca.Function
+    impact_transition: ImplicitTransition
 
 
 #: Common-subexpression elimination on the model Functions (about 40 % fewer nodes).
@@ -325,6 +330,10 @@ def build_biped() -> BipedModel:
         "biped_impact_post", [x, dqe_plus], [x_plus, lifted],
         ["x", "dqe_plus"], ["x_plus", "lifted_foot_velocity"],
     )
+    transition = ImplicitTransition(
+        name="impact", variables=(("dqe_plus", 7), ("impulse", 2)), residual=impact_residual,
+        post=ca.Function("biped_impact_transition", [x, dqe_plus, impulse], [x_plus, lifted],
+                         ["x", "dqe_plus", "impulse"], ["x_plus", "lifted_foot_velocity"]))
     KKT = ca.blockcat([[De, -E.T], [E, ca.SX.zeros(2, 2)]])
     sol = ca.solve(KKT, ca.vertcat(De @ dqe_minus, 0, 0))
     impact = ca.Function(
@@ -351,4 +360,5 @@ def build_biped() -> BipedModel:
         angular_momentum=angular_momentum,
         kinematics=kinematics,
         forward_dynamics=forward,
+        impact_transition=transition,
     )

@@ -62,3 +62,29 @@ class Phase:
 
     def output_sizes(self) -> dict[str, int]:
         return {n: self.outputs.size1_out(i) for i, n in enumerate(self.outputs.name_out())}
+
+
+@dataclass(frozen=True)
+class ImplicitTransition:
+    """A transition whose post-event state is defined implicitly: by variables of its own and a
+    residual that vanishes on them (e.g. a plastic impact, solved for the post-impact
+    velocities and the ground impulse), instead of an explicit map ``x_post = Delta(x, p)``.
+
+    Attributes
+    ----------
+    name : str
+        Prefix of the transition's variable blocks and residual (``"impact"``).
+    variables : tuple of (str, int)
+        Name and size of each of its own variables, in order (e.g. ``("dqe_plus", 7)``).
+    residual : casadi.Function
+        ``residual(x, *variables, p) -> res``: zero where the variables are the transition's
+        outcome from the pre-event state x.
+    post : casadi.Function
+        ``post(x, *variables) -> (x_post, ...)``: the post-event state (its first output) and
+        any further named outputs (e.g. a lifted foot's velocity).
+    """
+
+    name: str
+    variables: tuple[tuple[str, int], ...]
+    residual: ca.Function
+    post: ca.Function

@@ -4,10 +4,13 @@ Notation
 --------
 One single-support phase of duration T [s] on N mesh intervals (``fractions``),
 collocated as in :mod:`spacegaits_ocp.transcription.collocation`; x = (q, dq)
-(10,), u (4,), p (8,) = robot constants and the stiffness k [N/m].
-The swing foot strikes at t = T; the impact map in implicit form links x(T) to
-x(0) (periodicity x(0) = Delta(x(T))) through the post-impact extended velocity
-dqe+ (7,) and the ground impulse Lambda (2,) [N s].
+(10,), u (4,), p (9,) = robot constants, slope and the stiffness k [N/m].
+The step is a stride of one phase on the generic multiphase transcription
+(:class:`~spacegaits_ocp.transcription.multiphase.MultiphaseOCP`): the swing foot
+strikes at t = T, and the impact, an implicit transition
+(:attr:`~spacegaits_ocp.models.biped.BipedModel.impact_transition`), links x(T) to
+x(0) (periodicity x(0) = Delta(x(T))) through its own variables, the post-impact
+extended velocity dqe+ (7,) and the ground impulse Lambda (2,) [N s].
 
 Decision vector, in order (block names):
 ``T`` (1,), ``k`` (1,) when the stiffness is free, then the phase blocks
@@ -27,76 +30,30 @@ replaces the touchdown-height equation (the pose implies it).
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-
 import casadi as ca
 import numpy as np
 
 from spacegaits_ocp.costs import CostExpressions, build_costs, energy_integrand
-from spacegaits_ocp.models.biped import RELABEL, BipedModel, BipedParameters
+from spacegaits_ocp.models.biped import RELABEL, BipedModel
 from spacegaits_ocp.problem import Problem
-from spacegaits_ocp.transcription.collocation import (
-    CollocationScheme,
-    GridScales,
-    PhaseGrid,
+from spacegaits_ocp.transcription.biped_common import (
+    OBJECTIVE_SCALE,
+    TORQUE_SCALE,
+    GuessShape,
+    random_stiffness,
+    robot_parameters,
 )
+from spacegaits_ocp.transcription.collocation import CollocationScheme, GridScales
+from spacegaits_ocp.transcription.multiphase import ImplicitMap, MultiphaseOCP, PhaseSetup
 from spacegaits_ocp.transcription.nlp import NLP, NLPResult
 
 PHASE = "single_support"
-#: Typical hip torque [N m] (IPOPT scaling of u1, u2; u3, u4 scale with the weight m g).
-TORQUE_SCALE = 50.0
-#: IPOPT minimises OBJECTIVE_SCALE[cost] * cost: J2 and J3 are O(0.1), J1 O(1..100).
-OBJECTIVE_SCALE = {"J1": 1.0, "J2": 10.0, "J3": 10.0}
 
 
 def fixed_pose(angle: float) -> np.ndarray:
     """The seed's double-support pose q (5,) at impact: q1 = a, q2 = -a, q3 = q4 = 0, q5 = a [rad, m]
     (torso upright, both legs at rest length, symmetric about the hip; step length 2 l0 sin a)."""
     return np.array([angle, -angle, 0.0, 0.0, angle])
-
-
-def robot_parameters(problem: Problem) -> BipedParameters:
-    """The ``[robot]`` and ``[environment]`` tables of a problem file as :class:`BipedParameters`."""
-    return BipedParameters(**problem["robot"], gravity=problem.gravity,
-                           slope=math.radians(problem["environment"]["slope"]))
-
-
-def random_stiffness(rng: np.random.Generator, design: dict) -> float:
-    """A multistart's stiffness guess [N/m]: log-uniform in [max(k_min, 100), max(k_max, 100)] when
-    ``design["k_mode"]`` is free (one draw of ``rng``), else the fixed ``design["k"]``."""
-    if design["k_mode"] != "free":
-        return design["k"]
-    lo, hi = max(design["k_min"], 100.0), max(design["k_max"], 100.0)
-    return float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if hi > lo else lo
-
-
-@dataclass
-class GuessShape:
-    """Knobs of the analytic initial guess (varied by the multistart).
-
-    Attributes
-    ----------
-    step_time : float
-        T [s].
-    speed : float
-        L / T [m/s].
-    stiffness : float
-        k [N/m].
-    swing_retraction : float
-        Mid-step shortening of the swing leg [m] (foot clearance).
-    stance_compression : float
-        Mid-step compression of the stance leg [m].
-    torso_lean : float
-        Constant torso angle phi_T [rad].
-    """
-
-    step_time: float
-    speed: float
-    stiffness: float
-    swing_retraction: float = 0.05
-    stance_compression: float = 0.0
-    torso_lean: float = 0.0
 
 
 class BipedGaitOCP:
@@ -151,34 +108,36 @@ class BipedGaitOCP:
         tau, force = act["torque_max"], act["force_max"]
         #: Bounds on |u1|, |u2| [N m] and |u3|, |u4| [N].
         self.input_bound = u_b = np.array([tau, tau, force, force])
-        grid = PhaseGrid.build(nlp, self.model.stance, self.scheme, self.fractions, T, p,
-                               (x_lb, x_ub), (-u_b, u_b), path=self._path_function(),
-                               integrand=energy_integrand(self.model.stance), prefix=PHASE,
-                               scales=GridScales(
-                                   x=np.ones(10),
-                                   xdot=np.r_[np.ones(5), np.full(5, 10.0)],
-                                   u=np.array([TORQUE_SCALE, TORQUE_SCALE, weight, weight]),
-                                   residual=np.r_[np.ones(5), np.full(5, weight)]),
-                               p_constant=p_constant, compile=compile_kernel)
-        self.grid = grid
+        scales = GridScales(x=np.ones(10), xdot=np.r_[np.ones(5), np.full(5, 10.0)],
+                            u=np.array([TORQUE_SCALE, TORQUE_SCALE, weight, weight]),
+                            residual=np.r_[np.ones(5), np.full(5, weight)])
+        setup = PhaseSetup(fractions=self.fractions, duration_bounds=(gait["step_time_min"], gait["step_time_max"]),
+                           duration_init=0.6, x_bounds=(x_lb, x_ub), u_bounds=(-u_b, u_b), path=self._path_function(),
+                           integrand=energy_integrand(self.model.stance), scales=scales)
+        impact = ImplicitMap(self.model.impact_transition, variable_scales={"impulse": par.total_mass},
+                             residual_scale=np.r_[np.full(7, par.total_mass), np.ones(2)])
+        path = {}
 
-        # Path constraints at every collocation point and interval end (rows of _path_function).
-        g = grid.path_values
-        nlp.constraint("grf.unilateral", g[0, :], 0, np.inf, scale=weight)
-        nlp.constraint("grf.friction_cone", g[1:3, :], -np.inf, 0, scale=weight)
-        if gait["clearance"]:
-            nlp.constraint("swing_foot.clearance", g[3, :], 0, np.inf)
-        a = gait["torso_angle_max"]
-        nlp.constraint("torso.angle", g[4, :], -a, a)
+        def path_constraints(j, grid, pj):
+            """At every collocation point and interval end (the rows of :meth:`_path_function`)."""
+            g = path["g"] = grid.path_values
+            nlp.constraint("grf.unilateral", g[0, :], 0, np.inf, scale=weight)
+            nlp.constraint("grf.friction_cone", g[1:3, :], -np.inf, 0, scale=weight)
+            if gait["clearance"]:
+                nlp.constraint("swing_foot.clearance", g[3, :], 0, np.inf)
+            a = gait["torso_angle_max"]
+            nlp.constraint("torso.angle", g[4, :], -a, a)
 
-        # Impact and periodicity.
+        # One single-support phase whose impact (implicit: post-impact velocities and impulse are
+        # variables) leads back to it; the robot's constants folded into the interval Function.
+        self.stride = MultiphaseOCP.build(nlp, [self.model.stance], [impact], self.scheme, [setup], p,
+                                          p_constant=p_constant, compile=compile_kernel, durations=T,
+                                          prefixes=[PHASE], on_phase=path_constraints)
+        grid = self.grid = self.stride.grids[0]
+        g = path["g"]
         xT = grid.X[:, -1]
-        dqe = nlp.variable("impact.dqe_plus", 7)
-        lam = nlp.variable("impact.impulse", 2, scale=par.total_mass)
-        nlp.constraint("impact.equations", self.model.impact_residual(xT, dqe, lam, p), 0, 0,
-                       scale=np.r_[np.full(7, par.total_mass), np.ones(2)])
-        x_plus, lifted = self.model.impact_post(xT, dqe)
-        nlp.constraint("periodicity", grid.X[:, 0] - x_plus, 0, 0)
+        lam = self.stride.transition_variables[0]["impulse"]
+        lifted = self.stride.transition_outputs[0]["lifted_foot_velocity"]
         nlp.constraint("impulse.unilateral", lam[1], 0, np.inf, scale=par.total_mass)
         nlp.constraint("impulse.friction_cone", ca.vertcat(lam[0] - mu * lam[1], -lam[0] - mu * lam[1]),
                        -np.inf, 0, scale=par.total_mass)

@@ -89,7 +89,13 @@ from spacegaits_ocp.models.biped_hzd import (
 )
 from spacegaits_ocp.models.phase import Phase
 from spacegaits_ocp.problem import Problem
-from spacegaits_ocp.transcription.biped_gait import GuessShape, random_stiffness, robot_parameters
+from spacegaits_ocp.transcription.biped_common import (
+    OBJECTIVE_SCALE,
+    TORQUE_SCALE,
+    GuessShape,
+    random_stiffness,
+    robot_parameters,
+)
 from spacegaits_ocp.transcription.kernels import compiled_kernel
 from spacegaits_ocp.transcription.nlp import NLP, NLPResult
 
@@ -99,9 +105,6 @@ THETA_DOT_MIN = 1e-2
 DELTA_MIN = 0.02
 #: alpha1 = D_5 . (h', 1) must stay above this fraction of m l0^2 (regular zero dynamics).
 ALPHA1_MIN_FRACTION = 1e-2
-#: IPOPT objective scaling per cost (as the free collocation).
-OBJECTIVE_SCALE = {"J1": 1.0, "J2": 10.0, "J3": 10.0}
-TORQUE_SCALE = 50.0
 #: Typical magnitude of the normalised actuator power norm Delta |P| / theta_dot (zd.power, the
 #: slacks of J2; J2 is its integral over s in [0, 1]).
 NORMALISED_POWER_SCALE = 0.1

@@ -1,12 +1,16 @@
 """Direct collocation of a periodic sequence of contact phases (a multiphase OCP).
 
-A stride is a cyclic list of phases of one hybrid model.  Every phase is a
-:class:`~spacegaits_ocp.transcription.collocation.PhaseGrid` with its own free
-duration; consecutive phases are linked by the model's transition maps, and the
-last phase's map leads back to the first phase shifted forward by the stride
-length.  The module knows nothing of legs: a *transition* is any Function
-``map(x, p) -> (x_post, p_post, ...)`` and the parameter vector may change at a
-transition (a touchdown writes the landing foot's position into ``p_post``).
+A stride is a cyclic list of phases of one hybrid model (one phase or more: the
+biped's step is one single-support phase whose impact leads back to it).  Every
+phase is a :class:`~spacegaits_ocp.transcription.collocation.PhaseGrid` with its
+own free duration; consecutive phases are linked by the model's transitions, and
+the last phase's transition leads back to the first phase (shifted forward by the
+stride length when the model has a shift state).  The module knows nothing of legs:
+a transition is *explicit*, any Function ``map(x, p) -> (x_post, p_post, ...)``
+(the parameter vector may change at a transition: a touchdown writes the landing
+foot's position into ``p_post``), or *implicit*, an :class:`ImplicitMap` of a
+model's :class:`~spacegaits_ocp.models.phase.ImplicitTransition` whose own
+variables and residual define the post-event state (the biped's impact).
 
 Notation
 --------
@@ -25,8 +29,10 @@ X_j            (nx_j, N_j + 1) states of phase j at its mesh points (phase-local
 p_j            (np,) parameter vector of phase j: p_0 is the caller's base vector
                with its *cyclic* entries replaced by decision variables;
                p_{j+1} = p_post of the transition map at the end of phase j.
-Delta_j        transition map at the end of phase j, from phase j to phase
-               (j + 1) mod n: (x_post_j, p_post_j) = Delta_j(x_j(T_j), p_j).
+Delta_j        transition at the end of phase j, from phase j to phase
+               (j + 1) mod n: (x_post_j, p_post_j) = Delta_j(x_j(T_j), p_j); for
+               an implicit one, x_post_j = post(x_j(T_j), z_j) with its own
+               variables z_j and residual(x_j(T_j), z_j, p_j) = 0, p_post_j = p_j.
 L              stride length [m], the advance of the shift coordinate (e.g. the
                horizontal CoM position x) over one stride.
 S_x, S_p       the shift: S_x (nx_0,) is 1 at the shift state and 0 elsewhere;
@@ -39,6 +45,7 @@ Constraints
   with ``time_scaled`` its rows are h times the residual), its interval Functions
   optionally with the constants ``p_constant`` folded in and compiled to C
   (:mod:`~spacegaits_ocp.transcription.kernels`);
+* implicit transitions: ``residual(x_j(T_j), z_j, p_j) = 0`` (block ``<name>.equations``);
 * transitions ``x_{j+1}(0) = x_post_j`` for j = 0 .. n-2 (block ``transition.<j>``);
 * periodicity ``x_0(0) = x_post_{n-1} - L S_x`` (block ``periodicity``): every
   state repeats after one stride except the shift state, which advances by L;
@@ -51,12 +58,16 @@ Constraints
   translation along the ground; fixing it removes that null direction).
 
 Decision-vector order contributed (block names), after whatever the caller
-declared before :meth:`MultiphaseOCP.build` (e.g. design variables inside p):
-``durations`` (n,), ``stride_length`` (1,) [m], ``cyclic_params`` (n_cyc,) when
-n_cyc > 0, then for j = 0 .. n-1 the blocks of phase j (``<j>_<name>.X``,
-``.Xc``, ``.U``, ``.A0`` [, ``.A1``] in the order of ``collocation.py``).
-Constraint groups are the per-phase collocation groups in phase order, then
-``transition.<j>``, ``periodicity`` and ``periodicity.params``.
+declared before :meth:`MultiphaseOCP.build` (e.g. design variables inside p, or
+the durations themselves): ``durations`` (n,) unless the caller passed them,
+``stride_length`` (1,) [m] when there is a shift state, ``cyclic_params``
+(n_cyc,) when n_cyc > 0, then for j = 0 .. n-1 the blocks of phase j
+(``<prefix_j>.X``, ``.Xc``, ``.U``, ``.A0`` [, ``.A1``] in the order of
+``collocation.py``; prefix ``<j>_<name>``, or the caller's), then the implicit
+transitions' own variables (``<name>.<variable>``).  Constraint groups are, per
+phase, its collocation groups and what the caller's ``on_phase`` adds, then the
+implicit transitions' ``<name>.equations``, ``transition.<j>``, ``periodicity``
+and ``periodicity.params``.
 """
 
 from __future__ import annotations
@@ -68,13 +79,20 @@ import casadi as ca
 import numpy as np
 
 from spacegaits_ocp.errors import InputError
-from spacegaits_ocp.models.phase import Phase
+from spacegaits_ocp.models.phase import ImplicitTransition, Phase
 from spacegaits_ocp.transcription.collocation import (
     CollocationScheme,
     GridScales,
     PhaseGrid,
 )
 from spacegaits_ocp.transcription.nlp import NLP, NLPResult
+
+
+def _written(transition, n_p: int) -> np.ndarray:
+    """(n_p,) which parameter entries a transition writes (an implicit one writes none)."""
+    if isinstance(transition, ImplicitMap):
+        return np.zeros(n_p, dtype=bool)
+    return np.array(transition.which_depends("x", ["p_post"], 1, True), dtype=bool)
 
 
 def phase_prefix(j: int, name: str) -> str:
@@ -105,12 +123,12 @@ def validate_sequence(names: Sequence[str], phase_names: Sequence[str], has_tran
     Raises
     ------
     InputError
-        For fewer than two phases, an unknown phase, or two consecutive phases
-        (cyclically) without a transition between them.
+        For no phase, an unknown phase, or two consecutive phases (cyclically; a single
+        phase follows itself) without a transition between them.
     """
     names = [str(n) for n in names]
-    if len(names) < 2:
-        raise InputError(source, key, names, "a list of at least two phases (the last is followed by the first)")
+    if not names:
+        raise InputError(source, key, names, "a list of at least one phase (the last is followed by the first)")
     for n in names:
         if n not in phase_names:
             raise InputError(source, key, names, "phases among " + ", ".join(phase_names))
@@ -120,6 +138,25 @@ def validate_sequence(names: Sequence[str], phase_names: Sequence[str], has_tran
             raise InputError(source, key, names,
                              f"consecutive phases with a transition between them (none from {a} to {b})")
     return names
+
+
+@dataclass
+class ImplicitMap:
+    """An implicit transition of the stride (:class:`~spacegaits_ocp.models.phase.ImplicitTransition`)
+    with the transcription's scales.
+
+    Attributes
+    ----------
+    transition : ImplicitTransition
+    variable_scales : dict
+        Typical magnitude of each of its variables by name (default 1).
+    residual_scale : float or numpy.ndarray
+        Typical magnitude of the residual rows.
+    """
+
+    transition: ImplicitTransition
+    variable_scales: dict = field(default_factory=dict)
+    residual_scale: object = 1.0
 
 
 @dataclass
@@ -219,6 +256,9 @@ class MultiphaseOCP:
     cyclic: list[int]
     shift_state: int | None
     shift_params: list[int]
+    prefixes: list[str] = field(default_factory=list)
+    transition_outputs: list[dict] = field(default_factory=list)
+    transition_variables: list[dict] = field(default_factory=list)
     _values_fn: ca.Function | None = field(default=None, repr=False)
 
     @property
@@ -231,7 +271,7 @@ class MultiphaseOCP:
         return ca.sum1(self.durations)
 
     def prefix(self, j: int) -> str:
-        return phase_prefix(j, self.names[j])
+        return self.prefixes[j] if self.prefixes else phase_prefix(j, self.names[j])
 
     def x_start(self, j: int) -> ca.MX:
         return self.grids[j].X[:, 0]
@@ -241,7 +281,7 @@ class MultiphaseOCP:
 
     # ------------------------------------------------------------------ build
     @staticmethod
-    def cyclic_entries(phases: Sequence[Phase], maps: Sequence[ca.Function],
+    def cyclic_entries(phases: Sequence[Phase], maps: Sequence,
                        readers: Sequence[Sequence[ca.Function]] = ()) -> list[int]:
         """Parameter entries that must be cyclic decision variables of p_0.
 
@@ -251,7 +291,7 @@ class MultiphaseOCP:
         of the stride, counted from phase 0, has written it.
         """
         n_p = phases[0].np
-        written = [np.array(m.which_depends("x", ["p_post"], 1, True), dtype=bool) for m in maps]
+        written = [_written(m, n_p) for m in maps]
         ever = np.any(written, axis=0)
         defined = np.zeros(n_p, dtype=bool)
         cyclic = np.zeros(n_p, dtype=bool)
@@ -269,7 +309,7 @@ class MultiphaseOCP:
         cls,
         nlp: NLP,
         phases: Sequence[Phase],
-        maps: Sequence[ca.Function],
+        maps: Sequence,
         scheme: CollocationScheme,
         setups: Sequence[PhaseSetup],
         p: ca.MX,
@@ -282,6 +322,9 @@ class MultiphaseOCP:
         p_constant: np.ndarray | None = None,
         compile: bool = False,
         time_scaled: bool = False,
+        durations: ca.MX | None = None,
+        prefixes: Sequence[str] | None = None,
+        on_phase: Callable | None = None,
     ) -> MultiphaseOCP:
         """Declare the stride's variables and constraints in ``nlp``.
 
@@ -290,10 +333,10 @@ class MultiphaseOCP:
         nlp : NLP
         phases : sequence of Phase
             The n phases in stride order.
-        maps : sequence of casadi.Function
-            n transition maps; ``maps[j](x, p)`` returns ``x_post`` (nx_{j+1},)
-            and ``p_post`` (np,) (by those output names) from the end of phase j
-            to the start of phase (j + 1) mod n.
+        maps : sequence of casadi.Function or ImplicitMap
+            n transitions from the end of phase j to the start of phase (j + 1) mod n:
+            an explicit map ``maps[j](x, p)`` returning ``x_post`` (nx_{j+1},) and
+            ``p_post`` (np,) (by those output names), or an :class:`ImplicitMap`.
         scheme : CollocationScheme
         setups : sequence of PhaseSetup
             One per phase.
@@ -321,6 +364,14 @@ class MultiphaseOCP:
         time_scaled : bool
             Collocation rows ``h residual`` (:meth:`PhaseGrid.interval_function`): the free
             durations enter the collocation equations bilinearly, not as 1 / h.
+        durations : casadi.MX, optional
+            (n,) phase durations the caller declared already (e.g. before its design
+            variables); default: the block ``durations`` declared here from the setups.
+        prefixes : sequence of str, optional
+            Block prefix of each phase (default ``<j>_<name>``, :func:`phase_prefix`).
+        on_phase : callable, optional
+            ``on_phase(j, grid, p_j)``, called right after phase j's grid is built: the
+            caller's path constraints of that phase are declared with it.
         """
         n = len(phases)
         if not (len(maps) == len(setups) == n):
@@ -340,19 +391,24 @@ class MultiphaseOCP:
         S_p = np.zeros(len(param_names))
         S_p[sp_idx] = 1.0
 
-        lo = np.array([s.duration_bounds[0] for s in setups], float)
-        hi = np.array([s.duration_bounds[1] for s in setups], float)
-        T = nlp.variable("durations", n, lo, hi, np.array([s.duration_init for s in setups], float),
-                         scale=np.maximum(np.array([s.duration_init for s in setups], float), 1e-3))
-        L = nlp.variable("stride_length", 1, stride_length_bounds[0], stride_length_bounds[1], stride_length_init,
-                         scale=stride_length_scale)
+        if durations is None:
+            lo = np.array([s.duration_bounds[0] for s in setups], float)
+            hi = np.array([s.duration_bounds[1] for s in setups], float)
+            init = np.array([s.duration_init for s in setups], float)
+            T = nlp.variable("durations", n, lo, hi, init, scale=np.maximum(init, 1e-3))
+        else:
+            T = durations
+        if shift_idx is not None:
+            L = nlp.variable("stride_length", 1, stride_length_bounds[0], stride_length_bounds[1],
+                             stride_length_init, scale=stride_length_scale)
+        else:
+            L = ca.MX(0.0)
 
         readers = [[s.path, s.integrand] for s in setups]
         cyclic = cls.cyclic_entries(phases, maps, readers)
         if p_constant is not None:
             p_constant = np.asarray(p_constant, dtype=float)
-            written = np.any([np.array(m.which_depends("x", ["p_post"], 1, True), dtype=bool) for m in maps],
-                             axis=0)
+            written = np.any([_written(m, len(param_names)) for m in maps], axis=0)
             bad = [param_names[i] for i in np.flatnonzero(~np.isnan(p_constant) & written)]
             bad += [param_names[i] for i in cyclic if not np.isnan(p_constant[i])]
             if bad:
@@ -370,19 +426,44 @@ class MultiphaseOCP:
             c = None
             p0 = p
 
-        grids, params, x_post, p_post = [], [], [], []
+        prefixes = list(prefixes) if prefixes is not None else [phase_prefix(j, ph.name) for j, ph in enumerate(phases)]
+        grids, params, p_post, outputs = [], [], [], []
+        x_post: list = [None] * n
         pj = p0
         for j, (ph, setup, mp) in enumerate(zip(phases, setups, maps)):
             grid = PhaseGrid.build(nlp, ph, scheme, setup.fractions, T[j], pj, setup.x_bounds, setup.u_bounds,
-                                   path=setup.path, integrand=setup.integrand, prefix=phase_prefix(j, ph.name),
+                                   path=setup.path, integrand=setup.integrand, prefix=prefixes[j],
                                    scales=setup.scales, p_constant=p_constant, compile=compile,
                                    time_scaled=time_scaled, duration_scale=setup.duration_scale)
-            out = mp(x=grid.X[:, -1], p=pj)
             grids.append(grid)
             params.append(pj)
-            x_post.append(out["x_post"])
-            p_post.append(out["p_post"])
-            pj = out["p_post"]
+            if on_phase is not None:
+                on_phase(j, grid, pj)
+            if isinstance(mp, ImplicitMap):
+                out, p_next = {}, pj
+            else:
+                out = mp(x=grid.X[:, -1], p=pj)
+                p_next = out["p_post"]
+                x_post[j] = out["x_post"]
+            outputs.append(out)
+            p_post.append(p_next)
+            pj = p_next
+        variables: list[dict] = []
+        for j, mp in enumerate(maps):
+            if not isinstance(mp, ImplicitMap):
+                variables.append({})
+                continue
+            tr = mp.transition
+            z = {v: nlp.variable(f"{tr.name}.{v}", size, scale=mp.variable_scales.get(v, 1.0))
+                 for v, size in tr.variables}
+            xe = grids[j].X[:, -1]
+            nlp.constraint(f"{tr.name}.equations", tr.residual(xe, *z.values(), params[j]), 0, 0,
+                           scale=mp.residual_scale)
+            post = tr.post(xe, *z.values())
+            post = [post] if isinstance(post, ca.MX) else list(post)
+            outputs[j] = dict(zip(tr.post.name_out(), post))
+            x_post[j] = post[0]
+            variables.append(z)
 
         for j in range(n - 1):
             sc = setups[j + 1].scales.x if setups[j + 1].scales is not None else 1.0
@@ -391,7 +472,8 @@ class MultiphaseOCP:
         if shift_idx is not None:
             S_x[shift_idx] = 1.0
         sc0 = setups[0].scales.x if setups[0].scales is not None else 1.0
-        nlp.constraint("periodicity", grids[0].X[:, 0] - (x_post[-1] - L * ca.DM(S_x)), 0, 0, scale=sc0)
+        shifted = x_post[-1] - L * ca.DM(S_x) if shift_idx is not None else x_post[-1]
+        nlp.constraint("periodicity", grids[0].X[:, 0] - shifted, 0, 0, scale=sc0)
         if cyclic:
             wrap = ca.vertcat(*[p_post[-1][i] - L * S_p[i] for i in cyclic])
             nlp.constraint("periodicity.params", c - wrap, 0, 0)
@@ -406,7 +488,8 @@ class MultiphaseOCP:
             nlp.set_initial(blk.name, init)
         return cls(nlp=nlp, names=names, phases=list(phases), scheme=scheme, setups=list(setups), durations=T,
                    stride_length=L, grids=grids, params=params, x_post=x_post, p_post=p_post, cyclic=cyclic,
-                   shift_state=shift_idx, shift_params=sp_idx)
+                   shift_state=shift_idx, shift_params=sp_idx, prefixes=prefixes, transition_outputs=outputs,
+                   transition_variables=variables)
 
     # ---------------------------------------------------------- numbers out
     def _values_function(self) -> ca.Function:
@@ -457,4 +540,4 @@ class MultiphaseOCP:
         return values
 
 
-__all__ = ["MultiphaseOCP", "PhaseSetup", "PhaseValues", "phase_prefix", "validate_sequence"]
+__all__ = ["ImplicitMap", "MultiphaseOCP", "PhaseSetup", "PhaseValues", "phase_prefix", "validate_sequence"]

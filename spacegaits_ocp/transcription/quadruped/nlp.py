@@ -476,10 +476,37 @@ class QuadrupedGaitOCP:
             objective = J1
         nlp.minimize(objective)
         nlp.objective_scale = 1.0
+        self._declare_keys(T, L)
         extra = [self.apex_sym] if self.apex_sym is not None else []
         self._summary_fn = nlp.function(
             "quadruped_summary",
             ca.vertcat(seed_cost, J1, abs_exact / T, T, L, k, l0, d, J2, J3, *extra))
+
+    def _declare_keys(self, T, L) -> None:
+        """Which problem-file values move which bounds and constraints (the multipliers in the
+        file's terms, :meth:`~spacegaits_ocp.transcription.nlp.NLP.sensitivities`)."""
+        s, nlp = self.settings, self.nlp
+        groups = {name for name, _, _ in nlp.constraint_groups()}
+        if s.design == "free":
+            for var, unit in (("k", "N/m"), ("l0", "m"), ("d", "m")):
+                if var not in s.fixed_design:
+                    nlp.key_bound(f"design.{var}_min", var, 1.0, 0.0, unit)
+                    nlp.key_bound(f"design.{var}_max", var, 0.0, 1.0, unit)
+        if not s.passive:
+            for j in range(len(self.phases)):
+                nlp.key_bound("actuators.torque_max", f"{self.ocp.prefix(j)}.U", -1.0, 1.0, "N m")
+        nlp.key_bound("gait.duration_min", "durations", 1.0, 0.0, "s")
+        nlp.key_bound("gait.duration_max", "durations", 0.0, 1.0, "s")
+        if "speed" in groups:
+            nlp.key_expression("gait.speed", "speed", -T, "m/s")
+        if "speed.min" in groups:
+            nlp.key_expression("gait.speed_min", "speed.min", -T, "m/s")
+            nlp.key_expression("gait.speed_max", "speed.max", T, "m/s")
+        if "apex.height" in groups:
+            nlp.key_expression("gait.apex_height", "apex.height", -1.0, "m")
+        if "apex.above_rest_length" in groups:
+            nlp.key_bound("gait.apex_above_l0_min", "apex.above_rest_length", 1.0, 0.0, "m")
+            nlp.key_bound("gait.apex_above_l0_max", "apex.above_rest_length", 0.0, 1.0, "m")
 
     def power_function(self, ph) -> ca.Function:
         """``power(x, xdot, u, p) -> l`` (2,): hip powers tau_i (gamma_i_dot - theta_dot) [W]."""
