@@ -268,7 +268,10 @@ class Problem:
         return from_dict(flat, source=str(self.path or "<problem>"))
 
 
-def _check_value(source: str, dotted: str, spec: Key, value):
+def check_value(source: str, dotted: str, spec: Key, value):
+    """``value`` of the key ``dotted`` converted to its type and checked against ``spec`` (type,
+    choices, range); anything else raises :class:`InputError` naming ``source``, the key, the
+    value and what is allowed (problem and terrain files share it)."""
     if spec.type is list:  # a named choice or a list of strings (checked further by its user)
         if isinstance(value, str) and value in spec.choices:
             return value
@@ -315,11 +318,11 @@ def _read_tables(raw: dict, schema: dict[str, dict[str, Key]], source: str, defa
                 if v is None and schema[key][sub].optional:  # an unset / "free" value (with_changes)
                     values[key][sub] = None
                     continue
-                values[key][sub] = _check_value(source, f"{key}.{sub}", schema[key][sub], v)
+                values[key][sub] = check_value(source, f"{key}.{sub}", schema[key][sub], v)
         else:
             if key not in schema[""]:
                 raise InputError(source, key, val, "top-level keys " + ", ".join(schema[""]) + " and tables " + tables)
-            values[""][key] = _check_value(source, key, schema[""][key], val)
+            values[""][key] = check_value(source, key, schema[""][key], val)
     for table, keys in schema.items():
         for key, spec in keys.items():
             values[table].setdefault(key, spec.default)

@@ -9,9 +9,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from spacegaits_ocp.costs import energy_integrand
 from spacegaits_ocp.models.phase import Phase
 from spacegaits_ocp.transcription.collocation import CollocationScheme, PhaseGrid
+from spacegaits_ocp.transcription.costs import energy_integrand
 from spacegaits_ocp.transcription.nlp import NLP
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from spacegaits_ocp.solution import Solution
+from spacegaits_ocp.transcription.solution import Solution
 
 
 def biped_metrics(sol: Solution, samples: int = 401) -> dict:

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from spacegaits_ocp.solution import Solution
+from spacegaits_ocp.transcription.solution import Solution
 
 #: Indices of the leg deflections q3, q4 among the inputs / coordinates.
 LEGS = (2, 3)

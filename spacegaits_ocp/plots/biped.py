@@ -335,7 +335,7 @@ def plot_stick_figure(traj: Mapping[str, np.ndarray], summary: Mapping, path: st
 
 def _shade_cmap():
     """Light grey (early) to black (late)."""
-    from matplotlib.colors import LinearSegmentedColormap
+    from matplotlib.colors import LinearSegmentedColormap  # matplotlib: imported where a plot is drawn
 
     return LinearSegmentedColormap.from_list("early_light_late_dark", ["#c8c8c8", "#000000"])
 

@@ -12,8 +12,8 @@ import numpy as np
 from spacegaits_ocp.analysis.gait_metrics import biped_metrics
 from spacegaits_ocp.analysis.hildebrand import classify
 from spacegaits_ocp.records.common import json_safe, solve_extras, summary_head, write_json, write_search_plot
-from spacegaits_ocp.solution import Solution
 from spacegaits_ocp.solve.result import SolveResult
+from spacegaits_ocp.transcription.solution import Solution
 
 #: Columns of trajectory.csv, in order, with units (the README's table).
 TRAJECTORY_COLUMNS = [
@@ -129,6 +129,7 @@ def write_results(report: SolveResult, out_dir: Path, plots: bool = True) -> dic
     summary = summary_dict(report)
     files = ["summary.json", "trajectory.csv"]
     if plots:
+        # matplotlib is imported only when plots are written
         from spacegaits_ocp.plots.biped import write_biped_plots
 
         files += [p.name for p in write_biped_plots(table, summary, out_dir)]

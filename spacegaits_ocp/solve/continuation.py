@@ -26,11 +26,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from spacegaits_ocp.solution import SolverInfo
 from spacegaits_ocp.solve.backends import backend_named
 from spacegaits_ocp.solve.backends.base import COLD, WARM
 from spacegaits_ocp.solve.driver import best_index, local_solve
 from spacegaits_ocp.transcription.nlp import NLPResult
+from spacegaits_ocp.transcription.solution import SolverInfo
 
 
 @dataclass

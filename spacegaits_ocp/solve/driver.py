@@ -29,11 +29,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from spacegaits_ocp.solution import SolverInfo
 from spacegaits_ocp.solve.backends import backend_for, backend_named
 from spacegaits_ocp.solve.backends.base import COLD, WARM
 from spacegaits_ocp.solve.result import SolveResult, failure_reason
 from spacegaits_ocp.transcription.nlp import NLPResult
+from spacegaits_ocp.transcription.solution import SolverInfo
 
 
 def default_progress(msg: str) -> None:

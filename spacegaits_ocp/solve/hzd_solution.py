@@ -1,7 +1,7 @@
 """A solved HZD step: the zero dynamics integrated from the NLP's optimum.
 
 :func:`extract` turns the HZD NLP's decision vector into an :class:`HZDSolution`, a
-:class:`~spacegaits_ocp.solution.Solution` whose states are sampled from the
+:class:`~spacegaits_ocp.transcription.solution.Solution` whose states are sampled from the
 independently integrated zero dynamics (scipy DOP853, rtol 1e-12) on the Bezier
 constraint surface.  The many numeric evaluations of the extraction and the checks
 (zero dynamics, closed loop, passive stance, samples on the surface) use the same
@@ -17,14 +17,14 @@ from functools import lru_cache
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from spacegaits_ocp.costs import energy_integrand
 from spacegaits_ocp.fast_function import FastFunction
 from spacegaits_ocp.models.biped import RELABEL, BipedModel
 from spacegaits_ocp.models.biped_hzd import BipedHZDModel
-from spacegaits_ocp.solution import Solution, SolverInfo
+from spacegaits_ocp.transcription.costs import energy_integrand
 from spacegaits_ocp.transcription.hzd import BipedHZDOCP
 from spacegaits_ocp.transcription.kernels import compiled_kernel
 from spacegaits_ocp.transcription.nlp import NLPResult
+from spacegaits_ocp.transcription.solution import Solution, SolverInfo
 
 #: Samples of the trajectory table per step (uniform "mesh" in time, 6 rows per interval).
 SAMPLE_INTERVALS = 60
@@ -60,7 +60,7 @@ class CheckFunctions:
     ode : casadi.Function
         The stance ``ode`` (passive-energy check).
     integrand : casadi.Function
-        :func:`~spacegaits_ocp.costs.energy_integrand` of the stance (the costs' dense check).
+        :func:`~spacegaits_ocp.transcription.costs.energy_integrand` of the stance (the costs' dense check).
     compiled : bool
     """
 

@@ -104,7 +104,7 @@ class SolveResult:
     solution : object
         The final gait (also when something failed: what was computed); it has ``costs``
         (J1, J2, J3 and the model's others), ``design`` ({name: value}), ``solver``
-        (:class:`~spacegaits_ocp.solution.SolverInfo`) and ``sample(t)``.
+        (:class:`~spacegaits_ocp.transcription.solution.SolverInfo`) and ``sample(t)``.
     checks : CheckReport
     success : bool
         IPOPT succeeded on the final mesh and every check passed.

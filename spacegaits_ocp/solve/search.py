@@ -38,11 +38,11 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from spacegaits_ocp.solution import SolverInfo
 from spacegaits_ocp.solve.backends import backend_for
 from spacegaits_ocp.solve.backends.base import WARM
 from spacegaits_ocp.solve.continuation import design_chain
 from spacegaits_ocp.solve.driver import default_progress, local_solve
+from spacegaits_ocp.transcription.solution import SolverInfo
 
 #: The certificate holds when J*_mesh <= (1 + this) min_i J_i over the successful profile points.
 CERTIFICATE_TOLERANCE = 1e-3

@@ -55,7 +55,7 @@ import numpy as np
 from spacegaits_ocp.bodies import get_body
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.contact import Soil
-from spacegaits_ocp.problem import Key, _check_value, key_table, read_toml
+from spacegaits_ocp.problem import Key, check_value, key_table, read_toml
 from spacegaits_ocp.terrain.path import (
     DEFAULT_SEGMENT_LENGTH,
     Ground,
@@ -138,7 +138,7 @@ def _check(source: str, dotted: str, spec: Key, value):
         return [float(v) for v in value]
     if spec.optional and value is None:
         return None
-    return _check_value(source, dotted, spec, value)
+    return check_value(source, dotted, spec, value)
 
 
 def _table(source: str, name: str, raw, schema: dict[str, Key]) -> dict:

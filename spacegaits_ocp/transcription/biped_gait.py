@@ -33,7 +33,6 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from spacegaits_ocp.costs import CostExpressions, build_costs, energy_integrand
 from spacegaits_ocp.models.biped import RELABEL, BipedModel
 from spacegaits_ocp.problem import Problem
 from spacegaits_ocp.transcription.biped_common import (
@@ -44,6 +43,7 @@ from spacegaits_ocp.transcription.biped_common import (
     robot_parameters,
 )
 from spacegaits_ocp.transcription.collocation import CollocationScheme, GridScales
+from spacegaits_ocp.transcription.costs import CostExpressions, build_costs, energy_integrand
 from spacegaits_ocp.transcription.multiphase import ImplicitMap, MultiphaseOCP, PhaseSetup
 from spacegaits_ocp.transcription.nlp import NLP, NLPResult
 
@@ -340,7 +340,7 @@ class BipedGaitOCP:
         vals[f"{PHASE}.power_neg"] = np.maximum(-P, 0)
 
     def guess_from_solution(self, sol) -> np.ndarray:
-        """Decision vector on this mesh from a :class:`~spacegaits_ocp.solution.Solution`
+        """Decision vector on this mesh from a :class:`~spacegaits_ocp.transcription.solution.Solution`
         (of any mesh, scheme or cost): states interpolated by the solution's polynomials,
         inputs sampled piecewise constant."""
         T = sol.step_time

@@ -33,14 +33,14 @@ zeta(theta_j) = zeta(theta+) - V_zero(theta_j), V_zero(theta_j) = Delta sum_k S[
 impact: theta_dot_0 = w_5 theta_dot_n (dq+ = w theta_dot-, the model's impact map);
 delta_zero = alpha1(theta+) w_5 / alpha1(theta-).  Time: dt = d theta / theta_dot, so
 T = Delta sum_j W_j / theta_dot_j.  The costs integrate the model's energy integrand
-(:func:`spacegaits_ocp.costs.energy_integrand`, the free collocation's) along theta,
+(:func:`spacegaits_ocp.transcription.costs.energy_integrand`, the free collocation's) along theta,
 dt = d theta / theta_dot: the node values of integrand / theta_dot are interpolated (local
 Lagrange, degree LOCAL_DEGREE) to m = COST_POINTS_PER_INTERVAL n + 1 uniform points in s, where
 the trapezoidal rule integrates them; |P| of J2 has kinks, so its error is O(m^-2).  J1's
 smooth integrand is integrated by the Clenshaw-Curtis weights W of the nodes.  J2 enters
 through the normalised node powers Pn = Delta P / (m g L theta_dot) at the nodes (variables,
 constrained to that expression; J2 = int_0^1 |Pn| ds) interpolated to the cost grid, where the
-slacks Pn = P+ - P- of :func:`spacegaits_ocp.costs.absolute_power_integral_slack` and the
+slacks Pn = P+ - P- of :func:`spacegaits_ocp.transcription.costs.absolute_power_integral_slack` and the
 trapezoidal weights make the objective linear in the slacks.  The quadrature errors
 are measured after each solve against an adaptive integration of the zero dynamics and a
 dense Simpson rule of the costs (:mod:`spacegaits_ocp.solve.checks.hzd`).
@@ -71,12 +71,6 @@ import casadi as ca
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
 
-from spacegaits_ocp.costs import (
-    CostExpressions,
-    absolute_power_integral,
-    absolute_power_integral_slack,
-    energy_integrand,
-)
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.biped import BipedModel, BipedParameters
 from spacegaits_ocp.models.biped_hzd import (
@@ -95,6 +89,12 @@ from spacegaits_ocp.transcription.biped_common import (
     GuessShape,
     random_stiffness,
     robot_parameters,
+)
+from spacegaits_ocp.transcription.costs import (
+    CostExpressions,
+    absolute_power_integral,
+    absolute_power_integral_slack,
+    energy_integrand,
 )
 from spacegaits_ocp.transcription.kernels import compiled_kernel
 from spacegaits_ocp.transcription.nlp import NLP, NLPResult
@@ -157,7 +157,7 @@ def chebyshev_lobatto(n: int) -> tuple[np.ndarray, np.ndarray]:
 class ThetaQuadrature:
     """The cost grid in the shape of a collocation grid, for the quadratures of :mod:`costs`.
 
-    :func:`spacegaits_ocp.costs.absolute_power_integral` (and ``_slack``) read ``weights``
+    :func:`spacegaits_ocp.transcription.costs.absolute_power_integral` (and ``_slack``) read ``weights``
     (1, m), ``integrand_values`` (1 + nu, m; row 0 unused) and ``phase``; here the weights are
     those of the trapezoidal rule in theta [rad] and the values the energy integrand divided by
     theta_dot (per radian).

@@ -17,7 +17,7 @@ ocp       what :meth:`Backend.build` returns: an object with ``nlp``
 w         a decision vector of ``ocp.nlp`` in physical units.
 solution  what :meth:`Backend.extract` returns: it has ``cost`` (the minimised cost's name),
           ``costs`` {name: value}, ``design`` {name: value}, ``mesh_size``, ``solver``
-          (:class:`~spacegaits_ocp.solution.SolverInfo`) and ``sample(t)``.
+          (:class:`~spacegaits_ocp.transcription.solution.SolverInfo`) and ``sample(t)``.
 """
 
 from __future__ import annotations
@@ -105,7 +105,7 @@ class Backend:
 
     # ------------------------------------------------------------ results
     def extract(self, ocp, res: NLPResult, info) -> object:
-        """The solution of an IPOPT result (``info``: :class:`~spacegaits_ocp.solution.SolverInfo`)."""
+        """The solution of an IPOPT result (``info``: :class:`~spacegaits_ocp.transcription.solution.SolverInfo`)."""
         raise NotImplementedError
 
     def check(self, problem, solution) -> CheckReport:

@@ -16,13 +16,13 @@ from __future__ import annotations
 import numpy as np
 
 from spacegaits_ocp.models.biped import build_biped
-from spacegaits_ocp.solution import Solution
 from spacegaits_ocp.solve.backends.base import Backend
 from spacegaits_ocp.solve.checks.biped import check_solution
 from spacegaits_ocp.solve.result import CheckReport
 from spacegaits_ocp.transcription.biped_gait import PHASE, BipedGaitOCP
 from spacegaits_ocp.transcription.mesh import refine
 from spacegaits_ocp.transcription.nlp import NLPResult
+from spacegaits_ocp.transcription.solution import Solution
 
 #: IPOPT options of every biped NLP (free collocation and HZD) on top of the problem's: MUMPS
 #: with the AMD ordering (about half the time per linear solve on the biped NLPs, and far
@@ -71,7 +71,7 @@ def uniform(n: int) -> np.ndarray:
 
 
 def extract(ocp: BipedGaitOCP, res: NLPResult, info) -> Solution:
-    """The :class:`~spacegaits_ocp.solution.Solution` of an NLP result."""
+    """The :class:`~spacegaits_ocp.transcription.solution.Solution` of an NLP result."""
     grid = ocp.grid
     Xc = res.block(f"{PHASE}.Xc")
     X0 = res.block(f"{PHASE}.X")

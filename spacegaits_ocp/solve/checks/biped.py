@@ -22,8 +22,8 @@ import numpy as np
 
 from spacegaits_ocp.fast_function import FastFunction
 from spacegaits_ocp.simulate.reintegrate import integrate_passive, reintegrate
-from spacegaits_ocp.solution import Solution
 from spacegaits_ocp.solve.result import Check, CheckReport
+from spacegaits_ocp.transcription.solution import Solution
 
 
 def check_solution(sol: Solution, tolerances: dict, clearance: bool) -> CheckReport:

@@ -95,7 +95,7 @@ interval (tau is constant on each interval, so the integral is the sum of
 h_k (tau_pos + tau_neg)); ``J1``: 1 / (m_t g L) int sum_i tau_i^2 dt [N m s]
 (motor heat per weight and distance, as the biped's J1, with L -> D); ``J2``:
 1 / (W D) int sum_i |P_i| dt [-] (mechanical cost of transport, exact through
-slacks P = P_pos - P_neg at the collocation points, as :mod:`spacegaits_ocp.costs`);
+slacks P = P_pos - P_neg at the collocation points, as :mod:`spacegaits_ocp.transcription.costs`);
 ``J3`` = gamma J1 + J2.  Every cost is evaluated on every solution.
 """
 
@@ -108,13 +108,13 @@ import casadi as ca
 import numpy as np
 
 from spacegaits_ocp.bodies import get_body
-from spacegaits_ocp.costs import heat_integral
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.contact import series
 from spacegaits_ocp.models.quadruped_coronal import CoronalParameters, coronal_model
 from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
 from spacegaits_ocp.models.virtual_leg import VirtualLegModel
 from spacegaits_ocp.transcription.collocation import CollocationScheme, GridScales
+from spacegaits_ocp.transcription.costs import heat_integral
 from spacegaits_ocp.transcription.multiphase import MultiphaseOCP, PhaseSetup
 from spacegaits_ocp.transcription.nlp import NLP, WARM_OPTIONS, NLPResult
 from spacegaits_ocp.transcription.quadruped.guess import (

@@ -1,0 +1,19 @@
+"""The package's layers point down only (import-linter contracts in pyproject.toml):
+CLI -> commands -> experiments -> records -> solve -> simulate -> plots -> analysis ->
+transcription | terrain -> models -> leaves (problem schema, shipped files, errors, ...)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from importlinter.cli import lint_imports
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_import_contracts_hold(capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    code = lint_imports(config_filename=str(ROOT / "pyproject.toml"), no_cache=True)
+    out = capsys.readouterr().out
+    assert code == 0, out[-4000:]
+    assert "1 kept, 0 broken" in out
