@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import PROBLEM_DIR
+from conftest import PROBLEM_DIR, assert_no_regression
 
 from spacegaits_ocp import cli
 from spacegaits_ocp.problem import load
@@ -28,6 +28,7 @@ def test_shipped_problem_converges_and_passes_every_check(solved, name):
     assert checks["dense_friction_cone"].value < 1e-3
     assert checks["passive_energy"].value < 1e-7
     sol = rep.solution
+    assert_no_regression(name, sol.costs[rep.problem.cost])
     # The gait is inside its speed window and periodic through the impact map.
     assert 0.8 - 1e-6 <= sol.speed <= 0.85 + 1e-6
     np.testing.assert_allclose(sol.X[:, 0], sol.x_plus, atol=1e-7)

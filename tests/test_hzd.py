@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import assert_no_regression, local_problem
 from scipy.integrate import quad, solve_ivp
 
 from spacegaits_ocp.errors import InputError
@@ -42,11 +43,12 @@ def hzd(model):
 
 
 def solved_hzd(name: str):
-    """SolveResult of a shipped HZD problem (two starts), cached for the module."""
+    """SolveResult of a shipped HZD problem (the file's starts, the local multistart for a free k),
+    cached for the module."""
     from spacegaits_ocp.solve import solve
 
     if name not in _SOLVED:
-        _SOLVED[name] = solve(load(ROOT / "problems" / f"{name}.toml"), starts=2, workers=1, progress=None)
+        _SOLVED[name] = solve(local_problem(name), workers=1, progress=None)
     return _SOLVED[name]
 
 
@@ -155,6 +157,7 @@ def test_shipped_hzd_problem_solves_stably(name):
     rep = solved_hzd(name)
     assert rep.success, rep.reason
     sol = rep.solution
+    assert_no_regression(name, sol.costs[rep.problem.cost])
     margin = rep.problem["transcription"]["stability_margin"]
     assert 0 < margin - 1e-6 <= sol.delta_zero_sq <= 1 - margin + 1e-6
     # The NLP's orbit is the integrated one: zero-dynamics quadrature to ~1e-8.

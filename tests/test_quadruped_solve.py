@@ -20,6 +20,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
 import pytest
+from conftest import assert_no_regression, local_problem
 
 from spacegaits_ocp import problem as problem_file
 from spacegaits_ocp.records import solve_and_write
@@ -39,7 +40,7 @@ def solved(tmp_path_factory):
 
     def get(name: str):
         if name not in cache:
-            prob = problem_file.load(ROOT / "problems" / f"{name}.toml")
+            prob = local_problem(name)
             out = base / name
             result, summary = solve_and_write(prob, out, plots=(name == PLOTTED), progress=None)
             cache[name] = (Outcome(result.success, summary), out)
@@ -72,6 +73,7 @@ def test_shipped_problem_converges_and_passes_every_check(solved, name):
     outcome, out = solved(name)
     s = json.loads((out / "summary.json").read_text())
     assert outcome.success, s["reason"]
+    assert_no_regression(name, s["costs"][s["cost"]])
     assert s["success"] and s["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
     # re-integration of every phase with the optimal piecewise-constant torques
     assert s["checks"]["reintegration"]["value"] < 1e-4

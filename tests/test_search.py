@@ -7,13 +7,14 @@ import json
 
 import numpy as np
 import pytest
+from conftest import PROBLEM_DIR, assert_no_regression
 from known_problems import TwoBasinBackend
 
 from spacegaits_ocp import records
 from spacegaits_ocp.problem import load
 from spacegaits_ocp.shipped import problem_path
-from spacegaits_ocp.solve import local_solve
-from spacegaits_ocp.solve.search import CERTIFICATE_TOLERANCE, profile_grid
+from spacegaits_ocp.solve import local_solve, solve
+from spacegaits_ocp.solve.search import CERTIFICATE_TOLERANCE, profile_grid, searches
 
 
 def test_log_grid_starts_positive_and_has_zero_as_its_own_point():
@@ -100,3 +101,18 @@ def test_multipliers_give_the_cost_change_per_unit_of_a_bound():
         assert e["d_cost_d_value"] == pytest.approx((J[0] - J[1]) / (2 * h), rel=1e-3, abs=1e-6 * base.cost), key
         checked += 1
     assert checked >= 2
+
+
+#: The shipped problems with a free stiffness (the design search is their default).
+KFREE = sorted(p.stem for p in PROBLEM_DIR.glob("*.toml") if searches(load(p)))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", KFREE)
+def test_the_search_of_every_shipped_kfree_problem(name):
+    """``spacegaits solve`` of each shipped k-free file (the search): checked, at or below the
+    stored cost of the local multistart, and certified."""
+    result = solve(load(PROBLEM_DIR / f"{name}.toml"), progress=None)
+    assert result.success, result.reason
+    assert_no_regression(name, result.cost)
+    assert result.search["certificate"]["holds"]

@@ -98,6 +98,7 @@ def summary_dict(report: SolveResult) -> dict:
             "step_length": metrics["step_length"],
             "step_time": metrics["step_time"],
             "speed": metrics["speed"],
+            "clearance": bool(pr["gait"]["clearance"]),
         },
         "metrics": metrics,
         "model_parameters": sol.params.to_dict(),

@@ -61,6 +61,10 @@ TIMEOUT_FACTOR = 3.0
 TOUCHDOWN_AHEAD = 0.25
 #: ... and a swing foot deeper than this fraction of l0 below the ground anywhere scuffs.
 SCUFF_DEPTH = 0.01
+#: For a gait that may scuff: touchdown is the downward zero of y_swing + SCUFF_GUARD (theta- -
+#: theta)^+ [m/rad], continuous and on the orbit zero only at theta- (the swing foot may be
+#: below the ground earlier in the step).
+SCUFF_GUARD = 10.0
 
 
 @dataclass
@@ -115,15 +119,21 @@ class ClosedLoop:
         Nominal step length [m] (touchdown counts ahead of TOUCHDOWN_AHEAD of it).
     eps : float
         Output time constant [s].
+    scuffing : bool
+        The gait lets the swing foot pass below the ground inside the step (``gait.clearance =
+        false``, as the seed's "foot scuffing is not considered"): no scuff event, and touchdown
+        is the downward zero of ``y_swing + SCUFF_GUARD max(0, theta- - theta)``, which on the
+        orbit vanishes only at the designed end of the step theta-.
     """
 
     def __init__(self, model: BipedModel, hzd: BipedHZDModel | None, vc: VirtualConstraints, p: np.ndarray,
-                 step_length: float, eps: float = EPSILON):
+                 step_length: float, eps: float = EPSILON, scuffing: bool = False):
         self.model, self.hzd, self.vc, self.p = model, hzd, vc, np.asarray(p, float)
         self.controller = VirtualConstraintController(model, hzd, vc, self.p, eps)
         self.x_touchdown = TOUCHDOWN_AHEAD * step_length
         self.l0 = float(self.p[PARAM_NAMES.index("leg_length")])
         self.scuff = SCUFF_DEPTH * self.l0
+        self.scuffing = scuffing
         self.gains = self.controller.gains
 
     def rhs(self, _t, x):
@@ -150,6 +160,8 @@ class ClosedLoop:
 
         def touchdown(t, x):
             pos = self.swing_foot(x)
+            if self.scuffing:
+                return pos[1] + SCUFF_GUARD * max(0.0, self.vc.theta_minus - x[4]) if t > 1e-6 else 1.0
             return pos[1] if (t > 1e-6 and pos[0] > self.x_touchdown) else 1.0
 
         touchdown.terminal = True
@@ -166,10 +178,12 @@ class ClosedLoop:
 
         fallen.terminal = True
         fallen.direction = -1
+        events = (touchdown, fallen) if self.scuffing else (touchdown, scuff, fallen)
+        names = ("touchdown", "fall") if self.scuffing else ("touchdown", "scuff", "fall")
         sol = solve_ivp(self.rhs, (0.0, t_max), np.asarray(x0, float), method="DOP853", rtol=RTOL,
-                        atol=ATOL, dense_output=True, events=(touchdown, scuff, fallen))
+                        atol=ATOL, dense_output=True, events=events)
         ended = "timeout"
-        for name, ev in zip(("touchdown", "scuff", "fall"), sol.t_events):
+        for name, ev in zip(names, sol.t_events):
             if sol.status == 1 and len(ev) > 0:
                 ended = name
                 break
@@ -485,7 +499,9 @@ def simulate_result_dir(result_dir: Path, steps: int = 65, out: Path | None = No
     model = build_biped()
     hzd = build_biped_hzd(model, gait.vc.degree) if gait.vc.source == "hzd" else None
     p = gait.params.vector(gait.stiffness)
-    loop = ClosedLoop(model, hzd, gait.vc, p, gait.step_length)
+    # a gait solved without clearance (summary.json's gait.clearance) may scuff inside the step
+    loop = ClosedLoop(model, hzd, gait.vc, p, gait.step_length,
+                      scuffing=not gait.summary.get("gait", {}).get("clearance", True))
     act = _actuator_limits(gait.summary)
     limits = np.array([act["torque_max"]] * 2 + [act["force_max"]] * 2)
     walker = Walker(loop, gait.params, gait.step_time, limits)

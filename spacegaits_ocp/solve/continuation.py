@@ -64,7 +64,7 @@ class ChainPoint:
 
 
 def design_chain(backend_name: str, problem, mesh, block: str, values, cold_first: int, cold_rest: int,
-                 seed: int, progress=None, label: str = "", pre_cost: str | None = None) -> list[ChainPoint]:
+                 seed: int, progress=None, label: str = "", pre_costs: tuple[str, ...] = ()) -> list[ChainPoint]:
     """Hold ``block`` (a scalar design variable of the problem's NLP) at each of ``values`` in
     turn and solve, each point from the predecessor's optimum and from cold starts
     (``cold_first`` of the back end's guesses at the first point, ``cold_rest`` at the others).
@@ -90,55 +90,54 @@ def design_chain(backend_name: str, problem, mesh, block: str, values, cold_firs
         One line per point.
     label : str
         Prefix of the progress lines (e.g. ``"profile up"``).
-    pre_cost : str, optional
-        A cost (the problem's warm-start cost, e.g. J1 for J2) whose own chain runs alongside:
-        at each point its optimum (from its predecessor and the cold starts) is one more start
-        of the problem's cost, and the problem's own cold starts are used at the first point only.
+    pre_costs : tuple of str
+        Costs whose own chains run alongside, in order (e.g. J1 then J3 for J2, the warm starts
+        that lead J2 to its good gaits): at each point the first is solved from its predecessor
+        and the cold starts, each next one also from the previous one's optimum there, and the
+        problem's cost also from the last one's; the problem's own cold starts are then used at
+        the first point only.
     """
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     backend = backend_named(backend_name)
-    ocp = backend.build(problem, mesh)
-    pre = backend.build(problem, mesh, cost=pre_cost) if pre_cost else None
-    lo0, hi0 = (b.copy() for b in (ocp.nlp.blocks[block].lb, ocp.nlp.blocks[block].ub))
-    cold_all = backend.cold_guesses(ocp, max(cold_first, cold_rest, 1), seed)
-    cold_pre = backend.cold_guesses(pre, max(cold_first, cold_rest, 1), seed) if pre else []
-    for nlp_owner in (ocp, pre) if pre else (ocp,):
+    ocps = [backend.build(problem, mesh, cost=c) for c in pre_costs] + [backend.build(problem, mesh)]
+    lo0, hi0 = (b.copy() for b in (ocps[-1].nlp.blocks[block].lb, ocps[-1].nlp.blocks[block].ub))
+    n_cold = max(cold_first, cold_rest, 1)
+    colds = [backend.cold_guesses(ocp, n_cold, seed) for ocp in ocps]
+    for ocp in ocps:
         for name in (COLD, WARM):
-            backend.ensure_solver(nlp_owner, name)
-    out: list[ChainPoint] = []
-    pre_last = None
+            backend.ensure_solver(ocp, name)
+    chains: list[list[ChainPoint]] = [[] for _ in ocps]
     for i, v in enumerate(values):
-        n_cold = cold_first if i == 0 else cold_rest
-        jobs = []
-        if pre is not None:
-            pre.nlp.set_bounds(block, v, v)
-            pre_jobs = [(w, COLD) for w in cold_pre[:n_cold]]
-            if pre_last is not None:
-                pre_jobs.append((_with_value(pre, pre_last, block, v), WARM))
-            pre_res = [pre.nlp.solve(w0, solver=name) for w0, name in pre_jobs]
-            pre_last = pre_res[best_index(pre_res)]
-            pre_last.blocks = pre.nlp.blocks
-            sol = backend.extract(pre, pre_last, SolverInfo(pre_last.status, pre_last.success, pre_last.iterations,
-                                                            pre_last.wall_time, pre_last.time_function_eval))
-            jobs.append((f"from {pre_cost}", backend.warm_guess(ocp, sol), WARM))
-            n_cold = cold_first if i == 0 else 0
-        ocp.nlp.set_bounds(block, v, v)
-        jobs += [(f"cold {j}", w, COLD) for j, w in enumerate(cold_all[:n_cold])]
-        if out:
-            jobs.append(("continuation", _with_value(ocp, out[-1].result, block, v), WARM))
-        results = [ocp.nlp.solve(w0, solver=name) for _, w0, name in jobs]
-        b = best_index(results)
-        tried = [{"source": src, "status": r.status, "objective": r.f, "iterations": r.iterations}
-                 for (src, _, _), r in zip(jobs, results)]
-        res = results[b]
-        res.blocks = {}
-        out.append(ChainPoint(float(v), res, jobs[b][0], tried))
+        previous = None  # the optimum of the chain before this one at this point
+        for c, (ocp, cold) in enumerate(zip(ocps, colds)):
+            ocp.nlp.set_bounds(block, v, v)
+            cost = pre_costs[c] if c < len(pre_costs) else ocp.cost
+            n = cold_first if i == 0 else (cold_rest if c == 0 else 0)
+            jobs = [(f"cold {j}", w, COLD) for j, w in enumerate(cold[:n])]
+            if previous is not None:
+                jobs.append((f"from {previous[0]}", backend.warm_guess(ocp, previous[1]), WARM))
+            if chains[c]:
+                jobs.append(("continuation", _with_value(ocp, chains[c][-1].result, block, v), WARM))
+            results = [ocp.nlp.solve(w0, solver=name) for _, w0, name in jobs]
+            b = best_index(results)
+            res = results[b]
+            res.blocks = ocp.nlp.blocks
+            tried = [{"source": src, "cost": cost, "status": r.status, "objective": r.f, "iterations": r.iterations}
+                     for (src, _, _), r in zip(jobs, results)]
+            if c + 1 < len(ocps):
+                previous = (cost, backend.extract(ocp, res, SolverInfo(res.status, res.success, res.iterations,
+                                                                      res.wall_time, res.time_function_eval)))
+            chains[c].append(ChainPoint(float(v), res, jobs[b][0], tried))
+        point = chains[-1][-1]
+        point.tried = [t for ch in chains for t in ch[-1].tried]
         if progress:
-            progress(f"  {label} {block} = {v:.6g}: {res.status}, objective {res.f:.6g} ({jobs[b][0]})")
-    ocp.nlp.set_bounds(block, lo0, hi0)
-    if pre is not None:
-        pre.nlp.set_bounds(block, lo0, hi0)
-    return out
+            progress(f"  {label} {block} = {v:.6g}: {point.result.status}, objective {point.result.f:.6g} "
+                     f"({point.source})")
+    for ocp in ocps:
+        ocp.nlp.set_bounds(block, lo0, hi0)
+    for point in chains[-1]:
+        point.result.blocks = {}
+    return chains[-1]
 
 
 def _with_value(ocp, res: NLPResult, block: str, value: float) -> np.ndarray:

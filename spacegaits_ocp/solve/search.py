@@ -91,7 +91,7 @@ def _local_minima(ks: np.ndarray, J: np.ndarray, ok: np.ndarray) -> list[int]:
 def _chains(backend, problem, mesh, block, ks, starts, seed, workers, progress, local):
     """The upward and downward profile chains (in two worker processes when ``workers`` > 1) and,
     meanwhile, ``local()`` in this process; returns (up, down, local's value), down in grid order."""
-    pre = backend.warm_start_cost(problem)
+    pre = backend.profile_costs(problem)
     args_up = (backend.name, problem, mesh, block, list(ks), starts, 1, seed)
     args_down = (backend.name, problem, mesh, block, list(ks[::-1]), 1, 1, seed)
     if workers > 1:
@@ -100,8 +100,8 @@ def _chains(backend, problem, mesh, block, ks, starts, seed, workers, progress, 
             down_f = pool.submit(design_chain, *args_down, None, "profile down", pre)
             loc = local()
             return up_f.result(), down_f.result()[::-1], loc
-    up = design_chain(*args_up, progress=progress, label="profile up", pre_cost=pre)
-    down = design_chain(*args_down, progress=progress, label="profile down", pre_cost=pre)[::-1]
+    up = design_chain(*args_up, progress=progress, label="profile up", pre_costs=pre)
+    down = design_chain(*args_down, progress=progress, label="profile down", pre_costs=pre)[::-1]
     return up, down, local()
 
 
@@ -137,7 +137,7 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
         points.append({"k": pick.value, "objective": pick.objective, "success": pick.success,
                        "status": pick.result.status, "source": ("up " if pick is u else "down ") + pick.source,
                        "up": u.objective if u.success else None, "down": d.objective if d.success else None,
-                       "_res": pick.result})
+                       "tried": u.tried + d.tried, "_res": pick.result})
     J = np.array([p["objective"] for p in points])
     ok = np.array([p["success"] for p in points])
     if progress:
@@ -224,7 +224,13 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
             "statement": ("the best joint optimum on the profile mesh is at or below every successful profile point"
                           if holds else "a profile point is lower than every joint solve: it is reported instead"),
         },
-        "file_mesh_candidates": [{"from": src, "objective": r.f, "success": r.success} for src, r, _, _ in candidates],
+        "file_mesh_candidates": [{"from": src, "objective": r.f, "success": r.success, "iterations": r.iterations}
+                                 for src, r, _, _ in candidates],
+        "local": {"objective": loc.nlp_result.f, "k": float(loc.solution.design["k"]), "success": loc.success,
+                  "starts": loc.starts, "iterations": loc.solution.solver.iterations},
+        "iterations": {"profile": int(sum(t["iterations"] for p in points for t in p["tried"])),
+                       "joint": int(sum(j["_res"].iterations for j in joint if j["from"] != "local multistart")),
+                       "local": int(loc.solution.solver.iterations)},
         "reported_from": source0,
         "final_objective": float(result.nlp_result.f),
         "final_mesh": result.solution.mesh_size,

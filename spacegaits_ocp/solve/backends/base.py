@@ -124,6 +124,11 @@ class Backend:
     def max_refinements(self, problem) -> int:
         return int(problem["checks"].get("max_refinements", 0))
 
+    def profile_costs(self, problem) -> tuple[str, ...]:
+        """Costs whose chains run beside the design search's profile, in order, each optimum
+        starting the next cost at the same design point (empty: the problem's cost alone)."""
+        return ()
+
     def warm_start_cost(self, problem) -> str | None:
         """A cost to solve first, whose optimum starts this problem (None: start from the guesses)."""
         return None

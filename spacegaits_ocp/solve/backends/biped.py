@@ -35,6 +35,10 @@ IPOPT_OPTIONS = {"mumps_pivot_order": 0}
 #: from the J1 optimum (the spring-driven gait).  benchmarks/biped.py measures the choice.
 AUTO_WARM_START = {("J2", False): "J3", ("J2", True): "J1", ("J3", True): "J1"}
 
+#: The chains that run beside the design search's profile of each cost, in order, each
+#: optimum starting the next cost at the same k: J3 from the spring-driven J1 gait, J2 from
+#: J3 (the fixed-k warm start of J2); the HZD back end uses the same.
+PROFILE_COSTS = {"J1": (), "J2": ("J1", "J3"), "J3": ("J1",)}
 #: Ratio of consecutive meshes of the presolve ladder.
 LADDER_RATIO = 2.5
 
@@ -155,6 +159,9 @@ class BipedCollocation(Backend):
 
     def warm_start_cost(self, problem):
         return warm_start_cost(problem)
+
+    def profile_costs(self, problem):
+        return PROFILE_COSTS[problem.cost]
 
     def describe(self, solution, report):
         chk = report.checks

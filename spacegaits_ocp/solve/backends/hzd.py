@@ -18,7 +18,7 @@ import numpy as np
 from spacegaits_ocp.models.biped import build_biped
 from spacegaits_ocp.models.biped_hzd import build_biped_hzd
 from spacegaits_ocp.solve.backends.base import Backend
-from spacegaits_ocp.solve.backends.biped import IPOPT_OPTIONS
+from spacegaits_ocp.solve.backends.biped import IPOPT_OPTIONS, PROFILE_COSTS
 from spacegaits_ocp.solve.checks.hzd import check_hzd_solution
 from spacegaits_ocp.solve.hzd_solution import extract
 from spacegaits_ocp.transcription.hzd import BipedHZDOCP, validate
@@ -93,6 +93,9 @@ class BipedHZD(Backend):
 
     def max_refinements(self, problem) -> int:
         return 0
+
+    def profile_costs(self, problem):
+        return PROFILE_COSTS[problem.cost]
 
     def describe(self, solution, report):
         return (f"{solution.cost} = {solution.costs[solution.cost]:.6g}, k = {solution.stiffness:.1f} N/m, "
