@@ -11,6 +11,10 @@ by the caller so that a chain's result never depends on how many workers ran it)
   is solved by the driver (:func:`~spacegaits_ocp.solve.driver.local_solve`) from the
   predecessor's solution and, when asked, from its own cold starts.
 
+:func:`outward_order` and :func:`nearest_value` order a chain that starts where a good
+solution is known (e.g. the grid stiffness nearest a joint optimum) and walks outwards on both
+sides; the studies of :mod:`spacegaits_ocp.experiments.studies` solve their grids so.
+
 Notation
 --------
 values    the chain's points in order (a design value [N/m] or a problem).
@@ -144,3 +148,41 @@ def better(a, b, cost: str):
     """The better of two solve results: a successful one before a failed one, then the lower cost."""
     cands = [r for r in (a, b) if r is not None]
     return min(cands, key=lambda r: (not r.success, float(r.solution.costs[cost])))
+
+
+def nearest_value(values, target: float | None) -> float:
+    """The value of ``values`` nearest to ``target`` (without a target: the middle one of the
+    sorted values, the upper of the two middle ones for an even count); the anchor of an
+    :func:`outward_order`.
+
+    Parameters
+    ----------
+    values : sequence of float
+        The chain's points [their unit, e.g. N/m], in any order.
+    target : float or None
+        Where a good solution is known [same unit].
+    """
+    grid = np.sort(np.asarray(values, dtype=float))
+    if target is None:
+        return float(grid[len(grid) // 2])
+    return float(grid[int(np.argmin(np.abs(grid - target)))])
+
+
+def outward_order(values, anchor: float) -> list[tuple[float, float | None]]:
+    """``(value, predecessor)`` pairs of a chain from ``anchor`` outwards: the anchor first
+    (predecessor None), then the values above it in increasing order and those below it in
+    decreasing order, each after the neighbour towards the anchor that it starts from.
+
+    Parameters
+    ----------
+    values : sequence of float
+        The chain's points (any order; ``anchor`` must be one of them).
+    anchor : float
+        The first point (e.g. :func:`nearest_value` of a known optimum).
+    """
+    grid = sorted(float(v) for v in values)
+    i = grid.index(float(anchor))
+    order: list[tuple[float, float | None]] = [(grid[i], None)]
+    order += [(grid[j], grid[j - 1]) for j in range(i + 1, len(grid))]
+    order += [(grid[j], grid[j + 1]) for j in range(i - 1, -1, -1)]
+    return order
