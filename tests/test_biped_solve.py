@@ -150,7 +150,7 @@ def test_each_optimum_is_best_on_its_own_cost_among_the_k0_solutions(solved):
 
 def test_outputs_summary_and_trajectory(solved, tmp_path):
     rep = solved("biped_J1_kfree")
-    summary = write_results(rep, tmp_path, plots=True)
+    summary = write_results(rep, tmp_path, plots="all")
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk["success"] is True and on_disk["problem"] == "biped_J1_kfree"
     for key in ("problem", "model", "cost", "success", "status", "costs", "design", "gait", "solver", "checks",
@@ -169,6 +169,12 @@ def test_outputs_summary_and_trajectory(solved, tmp_path):
     assert np.all(np.diff(t) > 0)
     for png in ("stick_figure.png", "joints.png", "leg_forces.png", "com.png", "grf.png"):
         assert (tmp_path / png).stat().st_size > 10_000
+    assert on_disk["files"] == ["summary.json", "trajectory.csv", "stick_figure.png", "joints.png", "leg_forces.png",
+                                "com.png", "grf.png"]
+    # by default a result directory keeps two figures
+    write_results(rep, tmp_path / "default")
+    assert sorted(p.name for p in (tmp_path / "default").iterdir()) == \
+        ["leg_forces.png", "stick_figure.png", "summary.json", "trajectory.csv"]
     assert summary["metrics"]["max_stance_spring_energy"] > 1.0
 
 

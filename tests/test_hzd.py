@@ -179,15 +179,16 @@ def test_solve_and_write_outputs(tmp_path):
     from spacegaits_ocp.records import solve_and_write
 
     prob = load(ROOT / "problems" / "biped_hzd_J1_k0.toml")
-    out, _ = solve_and_write(prob, tmp_path, plots=True, starts=1, progress=None)
+    out, _ = solve_and_write(prob, tmp_path, starts=1, progress=None)  # the default two figures
     assert out.success
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["transcription"]["method"] == "hzd"
     assert 0 < summary["delta_zero_sq"] < 1
     a = np.array(summary["bezier"]["coefficients"])
     assert a.shape == (4, 5)
-    for name in ("stick_figure.png", "joints.png", "trajectory.csv"):
+    for name in ("stick_figure.png", "leg_forces.png", "trajectory.csv"):
         assert (tmp_path / name).is_file()
+    assert not (tmp_path / "joints.png").exists()
     with open(tmp_path / "trajectory.csv") as fh:
         rows = list(csv.DictReader(fh))
     q = np.array([[float(r[f"q{i}"]) for i in range(1, 6)] for r in rows])

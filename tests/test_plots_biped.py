@@ -16,6 +16,7 @@ import pytest
 
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.plots import biped
+from spacegaits_ocp.records import biped as records_biped
 
 L0 = 1.0          # rest leg length [m]
 LT = 0.5          # hip -> torso mass distance [m]
@@ -127,6 +128,21 @@ def test_csv_round_trip(tmp_path):
             np.testing.assert_array_equal(back[c], traj[c])
 
 
+def test_result_directories_keep_two_figures_by_default():
+    """records' figure names are the plot modules' (biped and quadruped); ``plots`` selects them."""
+    from spacegaits_ocp.plots.quadruped import QUADRUPED_PLOT_FILES
+    from spacegaits_ocp.records import quadruped as records_quadruped
+    from spacegaits_ocp.records.common import plot_names
+
+    for rec, every in ((records_biped, biped.BIPED_PLOT_FILES), (records_quadruped, QUADRUPED_PLOT_FILES)):
+        assert rec.ALL_PLOTS == every and len(rec.DEFAULT_PLOTS) == 2 and set(rec.DEFAULT_PLOTS) <= set(every)
+    assert records_biped.DEFAULT_PLOTS == ("stick_figure.png", "leg_forces.png")
+    pick = {p: plot_names(p, ("a",), ("a", "b")) for p in (True, "default", "all", False, "none")}
+    assert pick == {True: ("a",), "default": ("a",), "all": ("a", "b"), False: (), "none": ()}
+    with pytest.raises(ValueError, match="plots"):
+        plot_names("some", ("a",), ("a", "b"))
+
+
 def test_write_all_plots(tmp_path):
     path = tmp_path / "trajectory.csv"
     _write_csv(_trajectory(), path)
@@ -135,6 +151,12 @@ def test_write_all_plots(tmp_path):
     assert [p.name for p in out] == list(biped.BIPED_PLOT_FILES)
     for p in out:
         _assert_png(p)
+    # a selection, in BIPED_PLOT_FILES order; the records' names are the plot module's
+    assert [p.name for p in biped.write_biped_plots(traj, _summary(), tmp_path / "two",
+                                                    ("leg_forces.png", "stick_figure.png"))] == \
+        ["stick_figure.png", "leg_forces.png"]
+    with pytest.raises(ValueError, match="unknown biped plots"):
+        biped.write_biped_plots(traj, _summary(), tmp_path / "bad", ("knees.png",))
     # no pyplot figure left open (figures are built on matplotlib.figure.Figure)
     import matplotlib.pyplot as plt
     assert plt.get_fignums() == []

@@ -41,7 +41,7 @@ def solved(tmp_path_factory):
         if name not in cache:
             prob = problem_file.load(ROOT / "problems" / f"{name}.toml")
             out = base / name
-            result, summary = solve_and_write(prob, out, plots=(name == PLOTTED), progress=None)
+            result, summary = solve_and_write(prob, out, plots="all" if name == PLOTTED else "none", progress=None)
             cache[name] = (Outcome(result.success, summary), out)
         return cache[name]
 

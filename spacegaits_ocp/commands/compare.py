@@ -55,7 +55,7 @@ def run(args) -> int:
 
     out = Path(args.out) if args.out else Path("results") / base.model
     cases = run_comparison(base, out, costs=costs, stiffness=stiffness, starts=args.starts,
-                           workers=args.workers, seed=args.seed, plots=not args.no_plots,
+                           workers=args.workers, seed=args.seed, plots=args.plots,
                            progress=default_progress)
     for c in cases:
         r = c.row

@@ -1,6 +1,7 @@
 """``spacegaits solve PROBLEM.toml``: build and solve the NLP, check the gait, write results.
 
-Writes DIR (default ``results/<name>/``): ``summary.json``, ``trajectory.csv`` and PNG plots.
+Writes DIR (default ``results/<name>/``): ``summary.json``, ``trajectory.csv`` (quadruped: and
+``solution.json``) and two PNG plots (``--plots all``: every plot of the model).
 Exit code 0 when IPOPT succeeded and every physical check passed, 1 otherwise (the
 results are still written, with ``"success": false`` and the reason).
 """
@@ -18,15 +19,24 @@ from spacegaits_ocp.shipped import resolve_problem
 from spacegaits_ocp.solve import default_progress, solve
 
 
+def add_plot_arguments(parser: argparse.ArgumentParser) -> None:
+    """--plots default|all|none and --no-plots (= --plots none): the figures of each result directory."""
+    parser.add_argument("--plots", choices=records.PLOTS, default="default",
+                        help="figures of each result directory: default (biped stick_figure.png, leg_forces.png; "
+                             "quadruped stride_snapshots.png, footfall.png), all, none")
+    parser.add_argument("--no-plots", dest="plots", action="store_const", const="none",
+                        help="skip the PNG plots (--plots none)")
+
+
 def add_solver_arguments(parser: argparse.ArgumentParser) -> None:
-    """--starts, --workers, --seed, --no-plots (shared by solve, compare, sweep)."""
+    """--starts, --workers, --seed, --plots / --no-plots (shared by solve and compare)."""
     parser.add_argument("--starts", type=int_at_least("--starts", 1), default=None,
                         help="multistart: number of initial guesses (default: the file's solver.starts)")
     parser.add_argument("--workers", type=int_at_least("--workers", 1), default=None,
                         help="processes for the multistart (default: one per start, at most the CPU count)")
     parser.add_argument("--seed", type=int_at_least("--seed", 0), default=None,
                         help="seed of the random initial guesses (default: the file's solver.seed)")
-    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    add_plot_arguments(parser)
 
 
 def register(subparsers) -> None:
@@ -45,6 +55,6 @@ def run(args) -> int:
     prob = problem_file.load(resolve_problem(args.problem))
     out = Path(args.out) if args.out else Path("results") / prob.name
     result = solve(prob, starts=args.starts, workers=args.workers, seed=args.seed, progress=default_progress)
-    summary = records.write_result(result, out, plots=not args.no_plots)
+    summary = records.write_result(result, out, plots=args.plots)
     print(records.outcome_line(result, summary, out))
     return 0 if result.success else 1

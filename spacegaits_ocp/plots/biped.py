@@ -469,24 +469,29 @@ def _save(fig, path: str | Path) -> Path:
 
 
 def write_biped_plots(traj: Mapping[str, np.ndarray], summary: Mapping,
-                      out_dir: str | Path) -> list[Path]:
-    """Write the five step plots (:data:`BIPED_PLOT_FILES`) into ``out_dir``.
+                      out_dir: str | Path, names: Sequence[str] = BIPED_PLOT_FILES) -> list[Path]:
+    """Write step plots (by default all five of :data:`BIPED_PLOT_FILES`) into ``out_dir``.
 
     Parameters
     ----------
     traj : dict of column arrays (see :func:`read_trajectory_csv`)
     summary : dict (``summary.json``)
     out_dir : directory, created if needed
+    names : sequence of str
+        The files to write, each one of :data:`BIPED_PLOT_FILES`.
 
     Returns
     -------
     list of pathlib.Path
         The files written, in :data:`BIPED_PLOT_FILES` order.
     """
+    unknown = sorted(set(names) - set(BIPED_PLOT_FILES))
+    if unknown:
+        raise ValueError(f"unknown biped plots {unknown}; allowed: {', '.join(BIPED_PLOT_FILES)}")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     writers = (plot_stick_figure, plot_joints, plot_leg_forces, plot_com, plot_grf)
-    return [w(traj, summary, out_dir / name) for w, name in zip(writers, BIPED_PLOT_FILES)]
+    return [w(traj, summary, out_dir / name) for w, name in zip(writers, BIPED_PLOT_FILES) if name in names]
 
 
 # --------------------------------------------------------------------------- Table II

@@ -19,6 +19,7 @@ from spacegaits_ocp.analysis.hildebrand import (
     HildebrandPoint,
     HildebrandResult,
 )
+from spacegaits_ocp.plots.style import STYLE
 
 #: Vertical order of the feet in a footfall diagram (top to bottom), Hildebrand's usual one.
 _FOOT_ORDER = ("LF", "RF", "LH", "RH", "fore", "hind", "left", "right")
@@ -26,7 +27,7 @@ _FOOT_ORDER = ("LF", "RF", "LH", "RH", "fore", "hind", "left", "right")
 
 def _save(fig: Figure, path) -> str:
     FigureCanvasAgg(fig)
-    fig.savefig(str(path), dpi=120)
+    fig.savefig(str(path), dpi=STYLE.dpi)
     return str(path)
 
 

@@ -123,12 +123,23 @@ def plot_footfall(table: dict, layout, hildebrand: dict, path: Path, strides: in
     return save_figure(fig, path)
 
 
-def write_quadruped_plots(table: dict, summary: dict, layout, out_dir: Path) -> list[Path]:
-    """All plots of a solved stride into ``out_dir``; returns the paths written."""
+#: File names written by :func:`write_quadruped_plots`, in order.
+QUADRUPED_PLOT_FILES: tuple[str, ...] = ("stride_snapshots.png", "com_and_body_angle.png", "leg_forces.png",
+                                         "footfall.png")
+
+
+def write_quadruped_plots(table: dict, summary: dict, layout, out_dir: Path,
+                          names=QUADRUPED_PLOT_FILES) -> list[Path]:
+    """Plots of a solved stride into ``out_dir`` (``names``: which of :data:`QUADRUPED_PLOT_FILES`,
+    default all); returns the paths written, in that order."""
+    unknown = sorted(set(names) - set(QUADRUPED_PLOT_FILES))
+    if unknown:
+        raise ValueError(f"unknown quadruped plots {unknown}; allowed: {', '.join(QUADRUPED_PLOT_FILES)}")
     out_dir = Path(out_dir)
-    return [
-        plot_snapshots(table, layout, out_dir / "stride_snapshots.png"),
-        plot_com_and_angle(table, layout, out_dir / "com_and_body_angle.png"),
-        plot_leg_forces(table, layout, out_dir / "leg_forces.png"),
-        plot_footfall(table, layout, summary["hildebrand"], out_dir / "footfall.png"),
-    ]
+    writers = {
+        "stride_snapshots.png": lambda path: plot_snapshots(table, layout, path),
+        "com_and_body_angle.png": lambda path: plot_com_and_angle(table, layout, path),
+        "leg_forces.png": lambda path: plot_leg_forces(table, layout, path),
+        "footfall.png": lambda path: plot_footfall(table, layout, summary["hildebrand"], path),
+    }
+    return [writers[name](out_dir / name) for name in QUADRUPED_PLOT_FILES if name in names]

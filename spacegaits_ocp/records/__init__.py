@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from spacegaits_ocp.records import biped, hzd, quadruped
+from spacegaits_ocp.records.common import PLOTS
 from spacegaits_ocp.solve import solve
 from spacegaits_ocp.solve.result import SolveResult
 
@@ -21,8 +22,10 @@ WRITERS = {
 }
 
 
-def write_result(result: SolveResult, out_dir, plots: bool = True) -> dict:
-    """Write a solve's result directory; returns the summary.json content."""
+def write_result(result: SolveResult, out_dir, plots: bool | str = True) -> dict:
+    """Write a solve's result directory; returns the summary.json content.  ``plots``: the
+    figures (:data:`~spacegaits_ocp.records.common.PLOTS`: ``"default"`` / True the two each
+    result directory keeps, ``"all"``, ``"none"`` / False)."""
     return WRITERS[result.backend](result, Path(out_dir), plots=plots)
 
 
@@ -41,11 +44,11 @@ def outcome_line(result: SolveResult, summary: dict, out_dir) -> str:
     return f"{result.problem.name}: {verdict}; {costs}; {', '.join(parts)}; {detail}; results in {out_dir}/"
 
 
-def solve_and_write(problem, out_dir, plots: bool = True, **solve_options) -> tuple[SolveResult, dict]:
+def solve_and_write(problem, out_dir, plots: bool | str = True, **solve_options) -> tuple[SolveResult, dict]:
     """Solve ``problem`` (:func:`~spacegaits_ocp.solve.solve` with ``solve_options``) and write its
     result directory; returns the result and the summary.json content."""
     result = solve(problem, **solve_options)
     return result, write_result(result, out_dir, plots=plots)
 
 
-__all__ = ["WRITERS", "outcome_line", "solve_and_write", "write_result"]
+__all__ = ["PLOTS", "WRITERS", "outcome_line", "solve_and_write", "write_result"]

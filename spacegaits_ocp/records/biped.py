@@ -1,5 +1,11 @@
 """Result directories of the biped (free collocation and HZD): ``summary.json``,
 ``trajectory.csv`` and the plots.
+
+By default a result directory keeps two figures (:data:`DEFAULT_PLOTS`): ``stick_figure.png``
+(the step at a glance: poses, CoM, hip and swing-foot paths) and ``leg_forces.png`` (the
+seed's Fig. 4: motor, spring and total axial force of each leg, i.e. what the spring takes
+over from the motor, the question the stiffness design answers).  ``plots="all"`` adds
+``joints.png``, ``com.png`` and ``grf.png`` (:mod:`spacegaits_ocp.plots.biped`).
 """
 
 from __future__ import annotations
@@ -11,9 +17,14 @@ import numpy as np
 
 from spacegaits_ocp.analysis.gait_metrics import biped_metrics
 from spacegaits_ocp.analysis.hildebrand import classify
-from spacegaits_ocp.records.common import json_safe, summary_head, write_json
+from spacegaits_ocp.records.common import json_safe, plot_names, summary_head, write_json
 from spacegaits_ocp.solution import Solution
 from spacegaits_ocp.solve.result import SolveResult
+
+#: The figures a result directory keeps (``plots="default"``).
+DEFAULT_PLOTS = ("stick_figure.png", "leg_forces.png")
+#: Every figure of a biped result (``plots="all"``), in the order they are written.
+ALL_PLOTS = ("stick_figure.png", "joints.png", "leg_forces.png", "com.png", "grf.png")
 
 #: Columns of trajectory.csv, in order, with units (the README's table).
 TRAJECTORY_COLUMNS = [
@@ -120,17 +131,20 @@ def summary_dict(report: SolveResult) -> dict:
     })
 
 
-def write_results(report: SolveResult, out_dir: Path, plots: bool = True) -> dict:
-    """Write summary.json, trajectory.csv and the PNG plots into out_dir."""
+def write_results(report: SolveResult, out_dir: Path, plots: bool | str = True) -> dict:
+    """Write summary.json, trajectory.csv and the PNG plots into out_dir (``plots``:
+    :data:`~spacegaits_ocp.records.common.PLOTS`; the default figures are :data:`DEFAULT_PLOTS`)."""
+    names = plot_names(plots, DEFAULT_PLOTS, ALL_PLOTS)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     table = write_trajectory(report.solution, out_dir / "trajectory.csv")
     summary = summary_dict(report)
     files = ["summary.json", "trajectory.csv"]
-    if plots:
+    if names:
+        # matplotlib is imported only when plots are written
         from spacegaits_ocp.plots.biped import write_biped_plots
 
-        files += [p.name for p in write_biped_plots(table, summary, out_dir)]
+        files += [p.name for p in write_biped_plots(table, summary, out_dir, names)]
     summary["files"] = files
     write_json(out_dir / "summary.json", summary)
     return summary

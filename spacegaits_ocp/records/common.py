@@ -20,6 +20,27 @@ from spacegaits_ocp.json_values import json_safe
 #: Version of the summary.json / solution.json layout written now.
 SCHEMA_VERSION = 2
 
+#: What a writer's ``plots`` may be: ``"default"`` the figures a result directory keeps (two per
+#: model family, the writer's ``DEFAULT_PLOTS``), ``"all"`` every figure of the family,
+#: ``"none"`` none (``True`` and ``False`` mean ``"default"`` and ``"none"``).
+PLOTS = ("default", "all", "none")
+
+
+def plot_names(plots, default: tuple[str, ...], every: tuple[str, ...]) -> tuple[str, ...]:
+    """The figure files a writer writes for its ``plots`` argument (:data:`PLOTS`).
+
+    Parameters
+    ----------
+    plots : bool or str
+        ``"default"`` / True, ``"all"`` or ``"none"`` / False.
+    default, every : tuple of str
+        The family's kept figures and all of its figures (file names).
+    """
+    choice = {True: "default", False: "none"}.get(plots, plots) if isinstance(plots, bool) else plots
+    if choice not in PLOTS:
+        raise ValueError(f"plots = {plots!r}: one of {', '.join(PLOTS)} (or True / False)")
+    return {"default": default, "all": every, "none": ()}[choice]
+
 
 def summary_head(problem, success: bool, reason: str) -> dict:
     """The first keys of every summary.json (biped and quadruped): ``schema_version``, ``problem``,

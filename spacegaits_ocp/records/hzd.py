@@ -47,8 +47,9 @@ def hzd_summary(report: SolveResult) -> dict:
     })
 
 
-def write_hzd_results(report: SolveResult, out: Path, plots: bool = True) -> dict:
-    """summary.json, trajectory.csv and plots (the free collocation's writers) plus the HZD keys."""
+def write_hzd_results(report: SolveResult, out: Path, plots: bool | str = True) -> dict:
+    """summary.json, trajectory.csv and plots (the free collocation's writers and figures,
+    :data:`~spacegaits_ocp.records.biped.DEFAULT_PLOTS`) plus the HZD keys."""
     out = Path(out)
     summary = write_results(report, out, plots=plots)
     summary.update(hzd_summary(report))

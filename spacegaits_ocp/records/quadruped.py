@@ -1,6 +1,12 @@
 """Result directories of the quadruped: ``summary.json``, ``trajectory.csv``,
 ``solution.json`` (everything a forward simulator needs) and the plots.
 
+By default a result directory keeps two figures (:data:`DEFAULT_PLOTS`):
+``stride_snapshots.png`` (the stride at a glance: body and legs at evenly spaced instants) and
+``footfall.png`` (the contact pattern over two strides with the Hildebrand duty factors and
+phase relationship, i.e. which gait it is).  ``plots="all"`` adds ``com_and_body_angle.png``
+and ``leg_forces.png`` (:mod:`spacegaits_ocp.plots.quadruped`).
+
 The file ``solution.json`` (format ``spacegaits-quadruped-solution/1``)
 -------------------------------------------------------------------------
 A JSON object; arrays are nested lists, row-major (``X[i][k]`` is state i at
@@ -59,10 +65,14 @@ from spacegaits_ocp.analysis.hildebrand import classify, tile_periodic
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.quadruped_coronal import CoronalParameters, coronal_model
 from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
-from spacegaits_ocp.records.common import SCHEMA_VERSION, json_safe, summary_head, write_json
+from spacegaits_ocp.records.common import SCHEMA_VERSION, json_safe, plot_names, summary_head, write_json
 from spacegaits_ocp.solve.result import SolveResult
 
 SOLUTION_FORMAT = "spacegaits-quadruped-solution/1"
+#: The figures a result directory keeps (``plots="default"``).
+DEFAULT_PLOTS = ("stride_snapshots.png", "footfall.png")
+#: Every figure of a quadruped result (``plots="all"``), in the order they are written.
+ALL_PLOTS = ("stride_snapshots.png", "com_and_body_angle.png", "leg_forces.png", "footfall.png")
 
 
 @dataclass
@@ -369,9 +379,11 @@ def summary_dict(rep: SolveResult, hildebrand: dict) -> dict:
     })
 
 
-def write_results(rep: SolveResult, out: Path, plots: bool = True) -> dict:
-    """summary.json, trajectory.csv, solution.json and the plots of a quadruped solve; returns the
-    summary."""
+def write_results(rep: SolveResult, out: Path, plots: bool | str = True) -> dict:
+    """summary.json, trajectory.csv, solution.json and the plots of a quadruped solve (``plots``:
+    :data:`~spacegaits_ocp.records.common.PLOTS`; the default figures are :data:`DEFAULT_PLOTS`);
+    returns the summary."""
+    names = plot_names(plots, DEFAULT_PLOTS, ALL_PLOTS)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     sol = rep.solution
@@ -384,11 +396,11 @@ def write_results(rep: SolveResult, out: Path, plots: bool = True) -> dict:
     summary["trajectory_columns"] = [{"name": n, "unit": u, "meaning": m} for n, u, m in columns]
     write_json(out / "solution.json", solution_dict(rep.problem, ocp, res, rep.success), indent=None)
     files = ["summary.json", "trajectory.csv", "solution.json"]
-    if plots:
+    if names:
         # matplotlib is imported only when plots are written
         from spacegaits_ocp.plots.quadruped import write_quadruped_plots
 
-        files += [p.name for p in write_quadruped_plots(table, summary, ocp.layout, out)]
+        files += [p.name for p in write_quadruped_plots(table, summary, ocp.layout, out, names)]
     summary["files"] = files
     write_json(out / "summary.json", summary)
     return summary
