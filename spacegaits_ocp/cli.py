@@ -19,6 +19,8 @@ COMMAND_MODULES = [
     "compare",
     "sweep",
     "study",
+    "table4",
+    "transcriptions",
     "classify",
     "contact",
     "simulate",

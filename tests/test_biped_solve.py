@@ -82,7 +82,7 @@ def test_compare_starts_each_case_from_the_finished_optima_of_its_stiffness():
     free from J1 k free, also from J3 k free and J2 k = 0."""
     from types import SimpleNamespace
 
-    from spacegaits_ocp.compare import ORDER, case_problem, case_starts
+    from spacegaits_ocp.experiments.compare import ORDER, case_problem, case_starts
 
     base = load(PROBLEM_DIR / "biped_J1_kfree.toml")
     done, seen = {}, {}

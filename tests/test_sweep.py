@@ -9,8 +9,8 @@ from conftest import PROBLEM_DIR
 
 from spacegaits_ocp import cli
 from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.experiments.sweep import Setting, case_problem, cases, parse_setting, run_sweep
 from spacegaits_ocp.problem import SCHEMA, from_dict, load
-from spacegaits_ocp.sweep import Setting, case_problem, cases, parse_setting, run_sweep
 
 BASE = PROBLEM_DIR / "biped_J1_k0.toml"
 #: A coarse, quick variant of the shipped problem (the sweep machinery is under test here,

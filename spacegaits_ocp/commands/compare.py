@@ -2,7 +2,8 @@
 
 Each cost at k = 0 and with k free; every optimum evaluated on every cost; ratios;
 k_opt.  Writes DIR (default ``results/<model>/``): ``comparison.csv``,
-``comparison.md``, ``comparison.png`` and one sub-directory of results per case.
+``comparison.md``, ``comparison.png`` and one result directory per case (two figures each;
+``--plots all`` for every one).
 Exit code 0 when every case succeeded and passed its checks, 1 otherwise.
 """
 
@@ -45,12 +46,11 @@ def run(args) -> int:
     costs = _list(args.costs, COSTS, "--costs")
     stiffness = _list(args.stiffness, STIFFNESS, "--stiffness")
     base = problem_file.load(resolve_problem(args.problem))
-    if base.model != "biped":  # the quadruped's Table 4: python -m spacegaits_ocp.quadruped_table
-        from spacegaits_ocp.errors import InputError
-
+    if base.model != "biped":  # the quadruped's Table 4: spacegaits table4
         raise InputError(args.problem, "model", base.model, "'biped' (compare runs the biped's k = 0 / k free "
-                         "table; for the quadruped's Table 4 run python -m spacegaits_ocp.quadruped_table)")
-    from spacegaits_ocp.compare import run_comparison
+                         "table; for the quadruped's Table 4 run spacegaits table4)")
+    # imported here: keeps `spacegaits --help` and the other sub-commands from loading the experiments
+    from spacegaits_ocp.experiments.compare import run_comparison
     from spacegaits_ocp.solve import default_progress
 
     out = Path(args.out) if args.out else Path("results") / base.model

@@ -6,7 +6,8 @@ dynamics (the seed's method; 0 to 25 kN/m, its own k = 0 and k-free optima, abou
 ``--workers 2``); ``gamma``: J3 with k free over gamma 0.001 to 0.01; ``pose``: k free with the
 fixed double-support pose.  Writes RESULTS/<part>.md, .csv and .png (RESULTS default
 results/biped/, which must hold comparison.csv from ``spacegaits compare`` except for fig2_hzd);
-finished cases are read back.  Exit code 0 when every case succeeded, 1 otherwise.
+finished cases are read back (per-case directories: fig2_cases/, fig2_sweep/cases/,
+fig2_hzd_cases/, gamma_cases/).  Exit code 0 when every case succeeded, 1 otherwise.
 """
 
 from __future__ import annotations
@@ -14,11 +15,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from spacegaits_ocp.commands.arguments import int_at_least
+from spacegaits_ocp.experiments.studies import PARTS  # the names only: the package's __init__ imports nothing
 
 
 def register(subparsers) -> None:
-    from spacegaits_ocp.study import PARTS
-
     parser = subparsers.add_parser("study", help="the seed's biped study: fig2, fig2_hzd, gamma or pose",
                                    description=__doc__.splitlines()[0])
     parser.add_argument("part", choices=PARTS)
@@ -33,8 +33,9 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    # imported here: keeps `spacegaits --help` and the other sub-commands from loading the studies
+    from spacegaits_ocp.experiments.studies.parts import run as run_study
     from spacegaits_ocp.solve import default_progress
-    from spacegaits_ocp.study import run as run_study
 
     out = run_study(args.part, Path(args.results), workers=args.workers, solve=not args.no_solve,
                     progress=default_progress)

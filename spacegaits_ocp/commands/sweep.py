@@ -2,7 +2,8 @@
 
 Cases are the Cartesian product of the ``--set`` options (``KEY=START:STOP:COUNT`` for an
 evenly spaced range).  Writes DIR (default ``results/<name>_sweep/``): ``sweep.csv`` (one row
-per case, rewritten after every case), ``cases/<case>/`` (each case's solve results),
+per case, rewritten after every case), ``cases/<case>/`` (each case's solve results, no figures
+unless ``--case-plots``),
 ``sweep_costs.png`` and ``sweep_hildebrand.png``.  An interrupted study resumes: finished
 cases are read back, not solved again.  Exit code 0 when every case succeeded, 1 otherwise.
 """
@@ -36,15 +37,18 @@ def register(subparsers) -> None:
     parser.add_argument("--starts", type=int_at_least("--starts", 1), default=None,
                         help="multistart per case (default: the file's solver.starts)")
     parser.add_argument("--seed", type=int_at_least("--seed", 0), default=None)
-    parser.add_argument("--case-plots", action="store_true", help="also write each case's PNG plots")
+    parser.add_argument("--case-plots", nargs="?", const="default", default="none", choices=("default", "all"),
+                        help="also write each case's figures (default: the two of a result directory; all)")
     parser.set_defaults(run=run)
 
 
 def run(args) -> int:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    # imported here: keeps `spacegaits --help` and the other sub-commands from loading the
+    # experiments, the solver and matplotlib
+    from spacegaits_ocp.experiments.sweep import EXECUTORS, parse_setting, run_sweep
     from spacegaits_ocp.plots.sweep import plot_costs, plot_study_hildebrand
     from spacegaits_ocp.solve import default_progress
-    from spacegaits_ocp.sweep import EXECUTORS, parse_setting, run_sweep
 
     base = problem_file.load(resolve_problem(args.problem))
     if not args.settings:

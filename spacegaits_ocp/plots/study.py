@@ -1,4 +1,4 @@
-"""Plots of the seed's biped study (:mod:`spacegaits_ocp.study`): Fig. 2 (cost at fixed k,
+"""Plots of the seed's biped study (:mod:`spacegaits_ocp.experiments.studies`): Fig. 2 (cost at fixed k,
 normalised by k = 0, joint optima as triangles; by free collocation or by HZD), the J3 weight
 gamma, the fixed pose."""
 

@@ -2,11 +2,11 @@
 
 Regenerate ``results/quadruped/`` with one command::
 
-    python -m spacegaits_ocp.quadruped_table --solve
+    spacegaits table4 --solve
 
-which solves every shipped ``problems/quadruped_*.toml`` into
-``results/quadruped/<name>/`` (``spacegaits solve``'s back end, one process) and then
-writes ``results/quadruped/table4.md`` and ``table4.csv`` from the Earth and Mars design
+which solves every shipped ``quadruped_*`` problem into ``results/quadruped/<name>/``
+(:func:`spacegaits_ocp.records.solve_and_write`, the default two figures per directory) and
+then writes ``results/quadruped/table4.md`` and ``table4.csv`` from the Earth and Mars design
 optima (``quadruped_earth_design``, ``quadruped_mars_design``) and ``gaits.md`` / ``gaits.csv``
 (one line per solved problem: costs, design, gait, Hildebrand class).  Without
 ``--solve`` only the tables are rebuilt from the result directories already there.
@@ -20,12 +20,15 @@ stride, so y_0 = h_des and xdot_0 is close to the mean speed xdot_des.
 
 from __future__ import annotations
 
-import argparse
 import csv
-import json
 from pathlib import Path
 
 import numpy as np
+
+from spacegaits_ocp import problem as problem_file
+from spacegaits_ocp import records
+from spacegaits_ocp.records.common import read_summary
+from spacegaits_ocp.shipped import problem_files
 
 #: Seed 001, Table 4: (row, unit, Earth, Mars).
 SEED_TABLE4 = [
@@ -39,6 +42,8 @@ SEED_TABLE4 = [
     ("d", "m", 0.20, 0.25),
 ]
 DESIGN_PROBLEMS = {"Earth": "quadruped_earth_design", "Mars": "quadruped_mars_design"}
+#: The command that regenerates the tables (named in their markdown).
+REGENERATE = "spacegaits table4 --solve"
 
 
 def apex_state(result_dir: Path) -> dict:
@@ -63,7 +68,7 @@ def apex_state(result_dir: Path) -> dict:
 
 def project_row(result_dir: Path) -> dict:
     """Table 4 quantities of one solved design problem."""
-    s = json.loads((Path(result_dir) / "summary.json").read_text())
+    s = read_summary(result_dir)
     out = {"xdot_des": s["gait"]["speed"], "h_des": s["gait"]["apex_height"], "k": s["design"]["k"],
            "l0": s["design"]["l0"], "d": s["design"]["d"]}
     out.update(apex_state(result_dir))
@@ -113,13 +118,13 @@ def write_table4(results: Path) -> list[Path]:
     lines = ["# Seed 001 Table 4 (design optimisation, bound) beside this project's optima", "",
              ("Problems: `problems/quadruped_earth_design.toml`, `problems/quadruped_mars_design.toml` "
              "(Table 3 robot, seed eq. 24 bounds, eq. 25 start, cost (time-mean of the summed |tau|)^2)."),
-             "Regenerate: `python -m spacegaits_ocp.quadruped_table --solve`.", "",
+             f"Regenerate: `{REGENERATE}`.", "",
              "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(r) + " |" for r in rows + extra]
     lines += ["", ("The seed's optimum comes from fmincon over 65-stride simulations with a PD leg "
               "controller; here the periodic stride itself is the decision variable (direct "
               "collocation), and xdot_0, y_0, thetadot_0 are read at the apex of the constrained "
-              "flight (see `spacegaits_ocp/quadruped_table.py`).")]
+              "flight (see `spacegaits_ocp/experiments/table4.py`).")]
     (results / "table4.md").write_text("\n".join(lines) + "\n")
     return [results / "table4.md", results / "table4.csv"]
 
@@ -132,7 +137,7 @@ def write_gaits(results: Path) -> list[Path]:
               "iterations", "wall_s"]
     rows = []
     for d in sorted(p for p in results.iterdir() if (p / "summary.json").is_file()):
-        s = json.loads((d / "summary.json").read_text())
+        s = read_summary(d)
         h = s["hildebrand"]
         rows.append([s["problem"], s["model"], s["environment"]["body"], s["environment"]["slope_deg"],
                      "-".join(s["gait"]["sequence"]), s["cost"], s["success"], s["costs"]["seed"],
@@ -150,48 +155,41 @@ def write_gaits(results: Path) -> list[Path]:
         w = csv.writer(fh)
         w.writerow(header)
         w.writerows(rows)
-    lines = ["# Solved quadruped problems", "", "Regenerate: `python -m spacegaits_ocp.quadruped_table --solve`.", "",
+    lines = ["# Solved quadruped problems", "", f"Regenerate: `{REGENERATE}`.", "",
              "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(f(v) for v in r) + " |" for r in rows]
     (results / "gaits.md").write_text("\n".join(lines) + "\n")
     return [results / "gaits.md", results / "gaits.csv"]
 
 
-def solve_all(results: Path, problems: Path, progress=None) -> list[bool]:
-    """Solve every ``problems/quadruped_*.toml`` into ``results/<name>/``."""
-    from spacegaits_ocp import problem as problem_file
-    from spacegaits_ocp import records
+def quadruped_problems(problems: Path | None = None) -> list[Path]:
+    """The quadruped problem files: ``quadruped_*.toml`` in ``problems``, or the shipped ones."""
+    if problems is None:
+        return [p for p in problem_files() if p.stem.startswith("quadruped_")]
+    return sorted(Path(problems).glob("quadruped_*.toml"))
 
+
+def solve_all(results: Path, problems: Path | None = None, plots="default", workers: int | None = None,
+              progress=None) -> list[bool]:
+    """Solve every quadruped problem (:func:`quadruped_problems`) into ``results/<name>/``;
+    returns whether each succeeded (IPOPT and every check)."""
     ok = []
-    for path in sorted(Path(problems).glob("quadruped_*.toml")):
+    for path in quadruped_problems(problems):
         prob = problem_file.load(path)
         out = Path(results) / prob.name
-        result, summary = records.solve_and_write(prob, out, progress=progress)
+        result, summary = records.solve_and_write(prob, out, plots=plots, workers=workers, progress=progress)
         if progress:
             progress(records.outcome_line(result, summary, out))
         ok.append(result.success)
     return ok
 
 
-def main(argv=None) -> int:
-    import os
-    import sys
-
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    parser = argparse.ArgumentParser(prog="python -m spacegaits_ocp.quadruped_table", description=__doc__.splitlines()[0])
-    parser.add_argument("results", nargs="?", default="results/quadruped", help="results directory")
-    parser.add_argument("--problems", default="problems", help="directory of the quadruped_*.toml files")
-    parser.add_argument("--solve", action="store_true", help="solve every shipped quadruped problem first")
-    args = parser.parse_args(argv)
-    results = Path(args.results)
+def run(results: Path, solve: bool = False, problems: Path | None = None, plots="default",
+        workers: int | None = None, progress=None) -> tuple[list[bool], list[Path]]:
+    """Solve the quadruped problems first when ``solve`` (:func:`solve_all`), then write
+    table4.md / .csv and gaits.md / .csv into ``results``; returns each solve's success and
+    the tables written."""
+    results = Path(results)
     results.mkdir(parents=True, exist_ok=True)
-    ok = [True]
-    if args.solve:
-        ok = solve_all(results, Path(args.problems), progress=lambda m: sys.stderr.write(m + "\n"))
-    for p in write_table4(results) + write_gaits(results):
-        print(p)
-    return 0 if all(ok) else 1
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    ok = solve_all(results, problems, plots=plots, workers=workers, progress=progress) if solve else []
+    return ok, write_table4(results) + write_gaits(results)

@@ -4,19 +4,19 @@ A study is a base problem and ``--set KEY=V1,V2,..`` options (``table.key``, or 
 top-level key such as ``cost``); the cases are their Cartesian product, in the order
 the options were given (the last one varies fastest).  Each case is an ordinary
 problem (validated like a file: a bad value is an input error naming the key) solved
-by the same back end as ``spacegaits solve`` into ``OUT/cases/<case>/``.
+by the same back end as ``spacegaits solve`` into ``OUT/cases/<case>/`` (no figures unless
+asked for).
 
 Finished work is never lost: ``sweep.csv`` is rewritten after every finished case,
 and a case whose directory already holds the result of the same problem (same base
-file content, same values) is read back instead of solved again, so an interrupted
-study resumes where it stopped.
+file content, same values, same multistart; :mod:`spacegaits_ocp.experiments.cases`) is read
+back instead of solved again, so an interrupted study resumes where it stopped.
 """
 
 from __future__ import annotations
 
 import csv
 import itertools
-import json
 import math
 import os
 import time
@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.experiments.cases import case_stamp, mark_case, read_case
 from spacegaits_ocp.problem import RENAMED, Problem
 from spacegaits_ocp.records import solve_and_write
 
@@ -189,7 +190,7 @@ def mean_duty_factor(hildebrand: dict) -> float | None:
     return float(df) if isinstance(df, (int, float)) else None
 
 
-def _solve_case(base: Problem, case: SweepCase, case_dir: str, starts, seed, plots: bool) -> tuple[dict, float]:
+def _solve_case(base: Problem, case: SweepCase, case_dir: str, starts, seed, plots) -> tuple[dict, float]:
     """Solve one case in this process; returns its summary and wall time [s]."""
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     prob = case_problem(base, case)
@@ -197,19 +198,6 @@ def _solve_case(base: Problem, case: SweepCase, case_dir: str, starts, seed, plo
     _, summary = solve_and_write(prob, Path(case_dir), plots=plots, starts=starts, workers=1, seed=seed,
                                  progress=None)
     return summary, time.perf_counter() - t0
-
-
-def _reusable(case_dir: Path, case: SweepCase, digest: str) -> dict | None:
-    marker = case_dir / "case.json"
-    if not (marker.is_file() and (case_dir / "summary.json").is_file()):
-        return None
-    try:
-        info = json.loads(marker.read_text())
-        if info.get("base") != digest or info.get("changes") != json.loads(json.dumps(case.changes)):
-            return None
-        return {"summary": json.loads((case_dir / "summary.json").read_text()), "wall": info.get("wall_time_s", 0.0)}
-    except (OSError, json.JSONDecodeError):
-        return None
 
 
 def write_csv(rows: list[dict], path: Path) -> None:
@@ -226,7 +214,7 @@ def write_csv(rows: list[dict], path: Path) -> None:
 
 
 def run_sweep(base: Problem, settings: list[Setting], out_dir: Path, workers: int = 1,
-              starts: int | None = None, seed: int | None = None, plots: bool = False,
+              starts: int | None = None, seed: int | None = None, plots: bool | str = False,
               executor: str = "local", scheduler: str | None = None, progress=None) -> SweepResult:
     """Solve every case (in ``workers`` processes, or on a dask cluster) and write sweep.csv.
 
@@ -240,8 +228,9 @@ def run_sweep(base: Problem, settings: list[Setting], out_dir: Path, workers: in
         Local processes (``executor = "local"``).
     starts, seed : int, optional
         Override the problem's multistart for every case.
-    plots : bool
-        Per-case PNG plots (the study's own plots are always written).
+    plots : bool or str
+        Per-case figures (:data:`~spacegaits_ocp.records.common.PLOTS`; default none; the
+        command writes the study's own plots).
     executor : str
         ``"local"`` or ``"dask"`` (``scheduler``: address of a running dask scheduler;
         without it a local dask cluster of ``workers`` processes).
@@ -251,19 +240,16 @@ def run_sweep(base: Problem, settings: list[Setting], out_dir: Path, workers: in
     if executor not in EXECUTORS:
         raise InputError("command line", "--executor", executor, "one of " + ", ".join(EXECUTORS))
     todo = cases(settings)
-    for c in todo:  # validate every case before solving any
-        case_problem(base, c)
+    # every case validated (a bad value raises here) before any is solved
+    stamps = {c.index: case_stamp(case_problem(base, c), starts, seed) for c in todo}
     out_dir = Path(out_dir)
     (out_dir / "cases").mkdir(parents=True, exist_ok=True)
-    digest = base.digest()
     result = SweepResult(out_dir=out_dir)
     done: dict[int, dict] = {}
 
     def finish(case: SweepCase, summary: dict, wall: float, reused: bool) -> None:
-        case_dir = out_dir / "cases" / case.name
         if not reused:
-            (case_dir / "case.json").write_text(json.dumps(
-                {"base": digest, "changes": case.changes, "wall_time_s": wall}, indent=2) + "\n")
+            mark_case(out_dir / "cases" / case.name, stamps[case.index], wall)
         row = row_of(case, summary, wall)
         done[case.index] = row
         result.reused += reused
@@ -277,9 +263,9 @@ def run_sweep(base: Problem, settings: list[Setting], out_dir: Path, workers: in
 
     pending = []
     for c in todo:
-        old = _reusable(out_dir / "cases" / c.name, c, digest)
+        old = read_case(out_dir / "cases" / c.name, stamps[c.index])
         if old is not None:
-            finish(c, old["summary"], old["wall"], True)
+            finish(c, old.summary, old.wall, True)
         else:
             pending.append(c)
 

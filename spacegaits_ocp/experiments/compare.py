@@ -6,7 +6,13 @@ names (:data:`spacegaits_ocp.solve.backends.biped.AUTO_WARM_START`: J2 from J3 a
 from J1 with k free) at the same stiffness; the other finished optima of that
 stiffness (and for k free the same cost's k = 0 optimum) are further starts.  Each
 case's results are written as soon as it is solved (a long comparison never loses
-finished work).
+finished work).  Each case directory keeps the default figures of a result
+(:data:`~spacegaits_ocp.records.biped.DEFAULT_PLOTS`; ``plots="all"`` for every one).
+
+The starts are a table over the cases (:func:`case_starts`), not a chain: a case starts from
+the optima of other costs at its own stiffness, which
+:func:`~spacegaits_ocp.solve.continuation.problem_chain` (one predecessor per problem) does not
+express.
 """
 
 from __future__ import annotations
@@ -17,9 +23,8 @@ from pathlib import Path
 
 from spacegaits_ocp.analysis.sequential import SequentialStiffness, sequential_stiffness
 from spacegaits_ocp.problem import Problem
-from spacegaits_ocp.records.biped import write_results
-from spacegaits_ocp.solve import SolveResult, solve
-from spacegaits_ocp.solve.backends.biped import warm_start_cost
+from spacegaits_ocp.records import write_result
+from spacegaits_ocp.solve import SolveResult, backend_for, solve
 
 #: Seed 000, Table II and its text (HZD, Bezier degree 4, fmincon): the anchors.
 SEED_TABLE_II = {
@@ -109,7 +114,7 @@ def case_starts(prob: Problem, cost: str, stiffness: str, done: dict) -> tuple:
     that ``solver.warm_start`` names, at this stiffness (None when not done: the solve then
     solves it itself); ``also_from`` the other finished optima at this stiffness (the
     constraints are the same) and, for k free, this cost's k = 0 optimum (k = 0 is feasible)."""
-    pre = warm_start_cost(prob)
+    pre = backend_for(prob).warm_start_cost(prob)
     warm = done[(pre, stiffness)].report.solution if (pre, stiffness) in done else None
     also = [c.report.solution for (c_cost, c_stiff), c in done.items()
             if c_stiff == stiffness and c_cost not in (cost, pre)]
@@ -119,8 +124,10 @@ def case_starts(prob: Problem, cost: str, stiffness: str, done: dict) -> tuple:
 
 
 def run_comparison(base: Problem, out_dir: Path, costs=("J1", "J2", "J3"), stiffness=("zero", "free"),
-                   starts=None, workers=None, seed=None, plots=True, progress=None) -> list[Case]:
-    """Solve every (cost, stiffness) case and write the comparison files."""
+                   starts=None, workers=None, seed=None, plots: bool | str = True, progress=None) -> list[Case]:
+    """Solve every (cost, stiffness) case and write the comparison files (``plots``: each case
+    directory's figures, :data:`~spacegaits_ocp.records.common.PLOTS`; any but none also writes
+    comparison.png)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     done: dict[tuple[str, str], Case] = {}
@@ -132,7 +139,7 @@ def run_comparison(base: Problem, out_dir: Path, costs=("J1", "J2", "J3"), stiff
         report = solve(prob, starts=starts or CASE_STARTS[stiff], workers=workers, seed=seed, warm=warm,
                        also_from=also, progress=progress)
         case_dir = out_dir / f"{cost}_{'k0' if stiff == 'zero' else 'kfree'}"
-        summary = write_results(report, case_dir, plots=plots)
+        summary = write_result(report, case_dir, plots=plots)
         seq = None
         if stiff == "zero":
             ds = base["design"]
@@ -140,7 +147,7 @@ def run_comparison(base: Problem, out_dir: Path, costs=("J1", "J2", "J3"), stiff
         done[(cost, stiff)] = Case(cost, stiff, report, summary, seq)
         write_tables(base, list(done.values()), out_dir, plots=False)
     cases = list(done.values())
-    write_tables(base, cases, out_dir, plots=plots)
+    write_tables(base, cases, out_dir, plots=plots not in (False, "none"))
     return cases
 
 

@@ -1,0 +1,20 @@
+"""The seed's study of the biped (seed 000, Sec. V B): four parts, one module each, each one
+``spacegaits study PART`` (:func:`spacegaits_ocp.experiments.studies.parts.run`).
+
+- ``fig2`` (:mod:`.fig2`): the optimal cost at fixed k for J1, J2 and J3, normalised by the cost
+  at k = 0, beside the jointly optimised k of ``comparison.csv`` (free collocation);
+- ``fig2_hzd`` (:mod:`.fig2_hzd`): the same by hybrid zero dynamics, the seed's method (needs no
+  ``comparison.csv``);
+- ``gamma`` (:mod:`.gamma`): the J3 weight, J3 with k free over gamma, as a continuation;
+- ``pose`` (:mod:`.pose`): the fixed double-support pose with k free for J1 and J2.
+
+Each part writes ``RESULTS/<part>.md`` (table and the seed's finding in numbers),
+``RESULTS/<part>.csv`` and ``RESULTS/<part>.png``.  What they share: :mod:`.common` (the costs,
+CSV rows, the Table II optima, number formatting), :mod:`.curves` (the fixed-stiffness curves of
+both Fig. 2 parts) and :mod:`spacegaits_ocp.experiments.cases` (stored cases, read back on
+resume).  The continuation order over a grid comes from
+:mod:`spacegaits_ocp.solve.continuation`.
+"""
+
+#: The parts of the study, in the order of ``spacegaits study --help``.
+PARTS = ("fig2", "fig2_hzd", "gamma", "pose")

@@ -1,0 +1,47 @@
+"""One part of the biped study by name: what ``spacegaits study PART`` runs."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.experiments.studies import PARTS
+from spacegaits_ocp.experiments.studies.common import known_optima
+from spacegaits_ocp.experiments.studies.fig2 import run_fig2
+from spacegaits_ocp.experiments.studies.fig2_hzd import run_fig2_hzd
+from spacegaits_ocp.experiments.studies.gamma import run_gamma
+from spacegaits_ocp.experiments.studies.pose import run_pose
+
+
+def run(part: str, results: Path = Path("results/biped"), workers: int = 1, solve: bool = True,
+        progress=print) -> list:
+    """Run one part of the study (:data:`~spacegaits_ocp.experiments.studies.PARTS`) into
+    ``results``; returns its curves (fig2, fig2_hzd), points (gamma) or rows (pose).
+
+    Parameters
+    ----------
+    part : str
+    results : path
+        The results directory; except for fig2_hzd it must hold the Table II optima of
+        ``spacegaits compare`` (comparison.csv or its case directories).
+    workers : int
+        fig2: cases solved at once; fig2_hzd: costs solved at once (processes).
+    solve : bool
+        False: only rewrite the tables and plots from the cases on disk.
+    progress : callable, optional
+    """
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    if part not in PARTS:
+        raise InputError("command line", "part", part, "one of " + ", ".join(PARTS))
+    results = Path(results)
+    if part == "fig2_hzd":  # self-contained: solves its own k = 0 and k-free HZD optima
+        return run_fig2_hzd(results, workers=workers, solve=solve, progress=progress)
+    if not known_optima(results):
+        raise InputError(str(results), "comparison.csv", "missing", "a directory with the results of "
+                         "`spacegaits compare problems/biped_J1_kfree.toml --out DIR` (--results DIR)")
+    if part == "fig2":
+        return run_fig2(results, workers=workers, solve=solve, progress=progress)
+    if part == "gamma":
+        return run_gamma(results, solve=solve, progress=progress)
+    return run_pose(results, solve=solve, progress=progress)
