@@ -188,6 +188,9 @@ class TwoBasinBackend:
     def warm_start_cost(self, problem):
         return None
 
+    def profile_costs(self, problem):
+        return ()
+
     def describe(self, solution, report):
         return f"f = {solution.costs[solution.cost]:.6g} at k = {solution.k:.6g}"
 

@@ -42,7 +42,7 @@ def solved(tmp_path_factory):
         if name not in cache:
             prob = local_problem(name)
             out = base / name
-            result, summary = solve_and_write(prob, out, plots=(name == PLOTTED), progress=None)
+            result, summary = solve_and_write(prob, out, plots="all" if name == PLOTTED else "none", progress=None)
             cache[name] = (Outcome(result.success, summary), out)
         return cache[name]
 

@@ -92,7 +92,8 @@ def _chains(backend, problem, mesh, block, ks, starts, seed, workers, progress, 
     """The upward and downward profile chains (in two worker processes when ``workers`` > 1) and,
     meanwhile, ``local()`` in this process; returns (up, down, local's value), down in grid order."""
     pre = backend.profile_costs(problem)
-    args_up = (backend.name, problem, mesh, block, list(ks), starts, 1, seed)
+    # the profile starts from at least one cold guess, also when the caller asks for none
+    args_up = (backend.name, problem, mesh, block, list(ks), max(starts, 1), 1, seed)
     args_down = (backend.name, problem, mesh, block, list(ks[::-1]), 1, 1, seed)
     if workers > 1:
         with ProcessPoolExecutor(max_workers=2) as pool:
@@ -127,8 +128,8 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
 
     def local():
         """The file's own multistart with k free (its cold starts, warm-start cost and ladder)."""
-        return local_solve(problem, starts=starts, workers=1, seed=seed, progress=None, backend=backend,
-                           refine=False)
+        return local_solve(problem, starts=starts if (starts or also_from) else 1, workers=1, seed=seed,
+                           also_from=also_from, progress=None, backend=backend, refine=False)
 
     up, down, loc = _chains(backend, problem, mesh, block, ks, starts, seed, workers, progress, local)
     points = []
@@ -152,7 +153,8 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
     backend.ensure_solver(ocp, WARM)
     minima = _local_minima(ks, J, ok)[: se["joint_starts"]]
     starts_joint = [(f"profile k = {ks[i]:.6g}", points[i]["_res"].w) for i in minima]
-    starts_joint += [(f"solution at k = {sol.design['k']:.6g}", backend.warm_guess(ocp, sol)) for sol in also_from]
+    starts_joint += [(f"a given solution (k = {getattr(sol, 'design', {}).get('k', float('nan')):.6g})",
+                      backend.warm_guess(ocp, sol)) for sol in also_from]
     starts_joint.append(("local multistart", backend.warm_guess(ocp, loc.solution)))
     joint = []
     for source, w0 in starts_joint:
