@@ -26,6 +26,7 @@ REGRESSION_TOLERANCE = 1e-4
 def assert_no_regression(name: str, cost: float) -> None:
     """The solve of the shipped problem ``name`` is not costlier than its stored cost (within
     :data:`REGRESSION_TOLERANCE` relative, or 1e-12 absolute for a passive gait's zero cost)."""
+    assert name in STORED_COSTS, f"{name}: no stored cost in tests/stored_costs.json (this solve reached {cost:.10g})"
     stored = STORED_COSTS[name]["cost"]
     assert cost <= stored * (1 + REGRESSION_TOLERANCE) + 1e-12, (
         f"{name}: cost {cost:.8g} is above the stored {stored:.8g} ({STORED_COSTS[name]['source']})")

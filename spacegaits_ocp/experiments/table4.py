@@ -42,6 +42,8 @@ SEED_TABLE4 = [
     ("d", "m", 0.20, 0.25),
 ]
 DESIGN_PROBLEMS = {"Earth": "quadruped_earth_design", "Mars": "quadruped_mars_design"}
+#: The same problems with the design held at the seed's own Table 4 optimum.
+SEED_DESIGN_PROBLEMS = {"Earth": "quadruped_earth_seed_design", "Mars": "quadruped_mars_seed_design"}
 #: The command that regenerates the tables (named in their markdown).
 REGENERATE = "spacegaits table4 --solve"
 
@@ -125,8 +127,54 @@ def write_table4(results: Path) -> list[Path]:
               "controller; here the periodic stride itself is the decision variable (direct "
               "collocation), and xdot_0, y_0, thetadot_0 are read at the apex of the constrained "
               "flight (see `spacegaits_ocp/experiments/table4.py`).")]
+    for body, name in DESIGN_PROBLEMS.items():
+        lines += design_search_lines(body, ours[body], results / SEED_DESIGN_PROBLEMS[body])
     (results / "table4.md").write_text("\n".join(lines) + "\n")
     return [results / "table4.md", results / "table4.csv"]
+
+
+def design_search_lines(body: str, ours: dict | None, seed_dir: Path) -> list[str]:
+    """The k profile of a design problem (summary.json's ``search``), whether its cost falls
+    monotonically to the k bound and which leg's torque makes it, and the seed's own design
+    point solved here."""
+    if ours is None or "search" not in ours["summary"]:
+        return []
+    s = ours["summary"]
+    pts = [p for p in s["search"]["profile"] if p["success"]]
+    out = ["", f"## {body}: the cost over k (design search, l0 and d free at each k)", "",
+           ("| k [N/m] | seed cost [N^2 m^2] | l0 [m] | d [m] | mean \\|tau\\| rear [N m] | mean \\|tau\\| front [N m] "
+           "| speed [m/s] |"), "|---|---|---|---|---|---|---|"]
+    for p in pts:
+        tau = p.get("mean_abs_torque", {})
+        out.append(f"| {p['k']:.0f} | {p['costs']['seed']:.4g} | {p['design']['l0']:.3f} | {p['design']['d']:.3f} "
+                   f"| {tau.get('rear', float('nan')):.3g} | {tau.get('front', float('nan')):.3g} "
+                   f"| {p['speed']:.3g} |")
+    if len(pts) >= 2:
+        cost = np.array([p["costs"]["seed"] for p in pts])
+        falls = bool(np.all(np.diff(cost) <= 1e-9 * np.abs(cost[:-1]) + 1e-12))
+        first, last = pts[0], pts[-1]
+        drop = {leg: first["mean_abs_torque"][leg] - last["mean_abs_torque"][leg] for leg in first["mean_abs_torque"]}
+        main = max(drop, key=drop.get)
+        k_max = s["design"]["k"] >= 0.999 * max(p["k"] for p in s["search"]["profile"])
+        active = {e["key"]: e["d_cost_d_value"] for e in s.get("active_constraints", {}).get("by_key", [])}
+        out += ["", (f"The seed cost {'falls monotonically' if falls else 'does not fall monotonically'} over the "
+                     f"profile, from {first['costs']['seed']:.4g} at k = {first['k']:.0f} to {last['costs']['seed']:.4g} at "
+                     f"k = {last['k']:.0f} N/m; the reported optimum has k = {s['design']['k']:.0f} N/m"
+                     + (" (the bound design.k_max" + (f", d cost / d k_max = {active['design.k_max']:.3g} per N/m"
+                                                       if "design.k_max" in active else "") + ")" if k_max else "")
+                     + f". The cost is (the time-mean of the summed |tau|)^2; of its two terms the {main} hip's mean "
+                     f"torque falls most with k ({first['mean_abs_torque'][main]:.3g} -> "
+                     f"{last['mean_abs_torque'][main]:.3g} N m; the other "
+                     + ", ".join(f"{leg} {first['mean_abs_torque'][leg]:.3g} -> {last['mean_abs_torque'][leg]:.3g} N m"
+                                 for leg in drop if leg != main)
+                     + "): a stiffer leg returns more of the stance energy by itself, so the hips push less.")]
+    if (seed_dir / "summary.json").is_file():
+        sd = read_summary(seed_dir)
+        out += ["", (f"The seed's own design point (k = {sd['design']['k']:.0f} N/m, l0 = {sd['design']['l0']:.2f} m, "
+                     f"d = {sd['design']['d']:.2f} m; `{seed_dir.name}`) costs {sd['costs']['seed']:.4g} here "
+                     f"({'success' if sd['success'] else 'failed: ' + str(sd.get('reason'))}), against "
+                     f"{s['costs']['seed']:.4g} at this project's optimum.")]
+    return out
 
 
 def write_gaits(results: Path) -> list[Path]:
@@ -144,7 +192,7 @@ def write_gaits(results: Path) -> list[Path]:
                      s["costs"]["J1"], s["costs"]["J2"], s["costs"]["J3"], s["design"]["k"], s["design"]["l0"],
                      s["design"]["d"], s["gait"]["speed"], s["gait"]["apex_height"], s["gait"]["stride_time"],
                      h["mean_duty_factor"], h["phase_relationship"], h["label"], s["solver"]["iterations"],
-                     s["solver"]["wall_s"]])
+                     s["solver"].get("wall_time_s", s["solver"].get("wall_s"))])
 
     def f(v):
         if isinstance(v, float):

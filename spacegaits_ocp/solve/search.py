@@ -139,6 +139,12 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
                        "status": pick.result.status, "source": ("up " if pick is u else "down ") + pick.source,
                        "up": u.objective if u.success else None, "down": d.objective if d.success else None,
                        "tried": u.tried + d.tried, "_res": pick.result})
+    # every cost, the design and the back end's details of each profile point's gait
+    ocp_p = backend.build(problem, mesh)
+    for pt in points:
+        pt["_res"].blocks = ocp_p.nlp.blocks
+        sol = backend.extract(ocp_p, pt["_res"], SolverInfo(pt["status"], pt["success"], 0, 0.0, 0.0))
+        pt.update(costs=dict(sol.costs), design=dict(sol.design), **backend.point_details(sol))
     J = np.array([p["objective"] for p in points])
     ok = np.array([p["success"] for p in points])
     if progress:

@@ -133,6 +133,11 @@ class Backend:
         """A cost to solve first, whose optimum starts this problem (None: start from the guesses)."""
         return None
 
+    def point_details(self, solution) -> dict:
+        """What the design search records of each profile point's gait beside its costs and
+        design (e.g. the quadruped's mean torque per leg)."""
+        return {}
+
     def describe(self, solution, report: CheckReport) -> str:
         """One progress line of a checked solution."""
         design = ", ".join(f"{k} = {v:.4g}" for k, v in solution.design.items())

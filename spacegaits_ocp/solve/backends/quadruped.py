@@ -334,6 +334,19 @@ class Quadruped(Backend):
             return None
         return fractions
 
+    def point_details(self, solution) -> dict:
+        """Mean |tau| of each leg over the stride [N m] (the seed cost is the square of their sum),
+        the stride time [s] and the speed [m/s]."""
+        r = solution.result
+        legs = solution.ocp.layout.legs
+        total = {leg: 0.0 for leg in legs}
+        for v in r.phases:
+            h = np.diff(v.mesh_times)
+            for i, leg in enumerate(legs):
+                total[leg] += float(np.sum(h * np.abs(v.U[i])))
+        return {"mean_abs_torque": {leg: total[leg] / r.stride_time for leg in legs},
+                "stride_time": r.stride_time, "speed": r.speed}
+
     def describe(self, solution, report):
         r = solution.result
         return (f"intervals {solution.mesh_size}: {r.status}, {r.cost_name} = {r.cost:.6g}, k = {r.k:.1f} N/m, "
