@@ -15,7 +15,6 @@ import pytest
 
 from spacegaits_ocp import cli, shipped
 from spacegaits_ocp.commands import init as init_cmd
-from spacegaits_ocp.commands import solve as solve_cmd
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.problem import from_dict, load
 from spacegaits_ocp.terrain.files import load_terrain
@@ -176,9 +175,12 @@ def test_solve_sweep_and_compare_take_a_shipped_name(tmp_path, monkeypatch, caps
         seen.append((prob.name, prob.path))
         return SimpleNamespace(success=True)
 
-    monkeypatch.setattr(solve_cmd, "solve", fake_solve)
-    monkeypatch.setattr(solve_cmd.records, "write_result", lambda result, out, plots: seen.append(out) or {})
-    monkeypatch.setattr(solve_cmd.records, "outcome_line", lambda result, summary, out: "solved (fake)")
+    import spacegaits_ocp.records
+    import spacegaits_ocp.solve
+
+    monkeypatch.setattr(spacegaits_ocp.solve, "solve", fake_solve)
+    monkeypatch.setattr(spacegaits_ocp.records, "write_result", lambda result, out, plots: seen.append(out) or {})
+    monkeypatch.setattr(spacegaits_ocp.records, "outcome_line", lambda result, summary, out: "solved (fake)")
     assert cli.main(["solve", "biped_J1_kfree"]) == 0
     assert seen == [("biped_J1_kfree", shipped.PROBLEM_DIR / "biped_J1_kfree.toml"), Path("results/biped_J1_kfree")]
     # sweep and compare load the shipped file, then refuse what follows (no solve)

@@ -13,15 +13,14 @@ import os
 from pathlib import Path
 
 from spacegaits_ocp import problem as problem_file
-from spacegaits_ocp import records
 from spacegaits_ocp.commands.arguments import int_at_least
+from spacegaits_ocp.records.common import PLOTS
 from spacegaits_ocp.shipped import resolve_problem
-from spacegaits_ocp.solve import default_progress, solve
 
 
 def add_plot_arguments(parser: argparse.ArgumentParser) -> None:
     """--plots default|all|none and --no-plots (= --plots none): the figures of each result directory."""
-    parser.add_argument("--plots", choices=records.PLOTS, default="default",
+    parser.add_argument("--plots", choices=PLOTS, default="default",
                         help="figures of each result directory: default (biped stick_figure.png, leg_forces.png; "
                              "quadruped stride_snapshots.png, footfall.png), all, none")
     parser.add_argument("--no-plots", dest="plots", action="store_const", const="none",
@@ -51,6 +50,10 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    # CasADi, scipy and the result writers load when a solve runs, not for `spacegaits --help`
+    from spacegaits_ocp import records
+    from spacegaits_ocp.solve import default_progress, solve
+
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     prob = problem_file.load(resolve_problem(args.problem))
     out = Path(args.out) if args.out else Path("results") / prob.name
