@@ -20,7 +20,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from spacegaits_ocp.problem import load
 from spacegaits_ocp.shipped import PROBLEM_DIR, resolve_problem
-from spacegaits_ocp.solve import solve
+from spacegaits_ocp.solve import local_solve
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.presolve is not None:
             prob = prob.with_changes({"transcription.presolve": args.presolve})
         t0, c0 = time.perf_counter(), time.process_time()
-        rep = solve(prob, starts=1, progress=None)
+        rep = local_solve(prob, starts=1, workers=1, progress=None)
         total, cpu = time.perf_counter() - t0, time.process_time() - c0
         s = rep.solution.solver
         share = 100 * s.time_function_eval / s.wall_time if s.wall_time else 0.0

@@ -25,7 +25,7 @@ import numpy as np
 
 from spacegaits_ocp.problem import load
 from spacegaits_ocp.shipped import PROBLEM_DIR, resolve_problem
-from spacegaits_ocp.solve import backend_named, solve
+from spacegaits_ocp.solve import backend_named, local_solve
 from spacegaits_ocp.solve.hzd_solution import check_functions
 from spacegaits_ocp.transcription.biped_common import robot_parameters
 from spacegaits_ocp.transcription.hzd import hzd_kernels
@@ -55,7 +55,7 @@ def main(argv: list[str]) -> int:
     for path in files:
         prob = load(path).with_changes({"solver.compile": args.compile})
         t0, c0 = time.perf_counter(), time.process_time()
-        rep = solve(prob, starts=1, progress=None)
+        rep = local_solve(prob, starts=1, workers=1, progress=None)
         total, cpu = time.perf_counter() - t0, time.process_time() - c0
         info, sol = rep.solution.solver, rep.solution
         share = 100 * info.time_function_eval / info.wall_time if info.wall_time else 0.0

@@ -4,7 +4,7 @@
 Every key has a type, a default, a unit and an allowed range; unknown keys,
 wrong types and out-of-range values raise :class:`~spacegaits_ocp.errors.InputError`
 naming the file, the key, the value and what is allowed (exit code 2).
-The README's table of keys is generated from :data:`SCHEMA` (``schema_markdown``).
+The table of keys in docs/problem_files.md is generated from the schema (``schema_markdown``).
 """
 
 from __future__ import annotations
@@ -413,7 +413,7 @@ def key_table(schema: dict[str, dict[str, Key]], dotted=None, unset=None, allowe
 
 
 def schema_markdown(model: str = "biped") -> str:
-    """The README's table of problem-file keys of ``model`` (default: the biped's)."""
+    """The table of problem-file keys of ``model`` (default: the biped's) in docs/problem_files.md."""
     return key_table(schema_for(model), unset=lambda key, spec: "file name" if key == "name" else "free / none")
 
 

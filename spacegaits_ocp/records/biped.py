@@ -33,7 +33,7 @@ DEFAULT_PLOTS = ("stick_figure.png", "leg_forces.png")
 #: Every figure of a biped result (``plots="all"``), in the order they are written.
 ALL_PLOTS = ("stick_figure.png", "joints.png", "leg_forces.png", "com.png", "grf.png")
 
-#: Columns of trajectory.csv, in order, with units (the README's table).
+#: Columns of trajectory.csv, in order, with units (docs/results.md).
 TRAJECTORY_COLUMNS = [
     ("t", "s", "time from just after an impact"),
     ("phase", "-", "contact phase (single_support)"),

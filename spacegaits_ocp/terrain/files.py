@@ -4,7 +4,7 @@ Every key has a type, a default, a unit and an allowed range (the
 :class:`~spacegaits_ocp.problem.Key` machinery of the problem files); unknown
 keys, wrong types and out-of-range values raise
 :class:`~spacegaits_ocp.errors.InputError` naming the file, the key, the value
-and what is allowed (exit code 2).  :func:`schema_markdown` gives the README's
+and what is allowed (exit code 2).  :func:`schema_markdown` gives docs/problem_files.md's
 table of keys.
 
 Format (a 2D path; ``kind = "area"`` adds ``width``, ``cell_width`` and ``[lateral]``)::
@@ -330,7 +330,7 @@ def terrain_toml(spec: dict) -> str:
 
 
 def schema_markdown() -> str:
-    """The README's table of terrain-file keys."""
+    """The table of terrain-file keys in docs/problem_files.md."""
     return key_table(
         TERRAIN_SCHEMA,
         dotted=lambda table, key: f"patches[].{key}" if table == "patches" else (f"{table}.{key}" if table else key),

@@ -164,7 +164,7 @@ class Solution:
         dict
             Column name -> array (len(t),): ``t``, ``q1``..``q5``, ``dq1``..``dq5``,
             ``u1``..``u4``, spring and total leg forces, GRF, swing foot, hip,
-            torso and CoM positions, actuator powers (see the README's column table).
+            torso and CoM positions, actuator powers (docs/results.md's column table).
         """
         t = np.atleast_1d(np.asarray(t, float))
         X = self.sample_states(t)
