@@ -25,6 +25,7 @@ from spacegaits_ocp.analysis.sequential import SequentialStiffness, sequential_s
 from spacegaits_ocp.problem import Problem
 from spacegaits_ocp.records import write_result
 from spacegaits_ocp.solve import SolveResult, backend_for, solve
+from spacegaits_ocp.solve.search import searches
 
 #: Seed 000, Table II and its text (HZD, Bezier degree 4, fmincon): the anchors.
 SEED_TABLE_II = {
@@ -136,6 +137,9 @@ def run_comparison(base: Problem, out_dir: Path, costs=("J1", "J2", "J3"), stiff
             continue
         prob = case_problem(base, cost, stiff)
         warm, also = case_starts(prob, cost, stiff, done)
+        if stiff == "free" and searches(prob):
+            # the design search; the finished optima start further joint solves
+            warm, also = None, ([warm] if warm is not None else []) + also
         report = solve(prob, starts=starts or CASE_STARTS[stiff], workers=workers, seed=seed, warm=warm,
                        also_from=also, progress=progress)
         case_dir = out_dir / f"{cost}_{'k0' if stiff == 'zero' else 'kfree'}"
