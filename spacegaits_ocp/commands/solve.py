@@ -1,8 +1,18 @@
 """``spacegaits solve PROBLEM.toml``: build and solve the NLP, check the gait, write results.
 
-Writes DIR (default ``results/<name>/``): ``summary.json``, ``trajectory.csv`` and PNG plots.
-Exit code 0 when IPOPT succeeded and every physical check passed, 1 otherwise (the
-results are still written, with ``"success": false`` and the reason).
+Writes DIR (default ``results/<name>/``): ``summary.json``, ``trajectory.csv``,
+``solution.json`` and PNG plots.  Exit code 0 when IPOPT succeeded and every physical check
+passed, 1 otherwise (the results are still written, with ``"success": false`` and the reason);
+2 for bad input (nothing is written).
+
+``--guess RESULT_DIR`` starts the solve from a previous result of a compatible problem (the
+same model and transcription method; the quadruped: the same contact sequence; any mesh,
+scheme, cost or design: the back end interpolates it onto this problem's mesh,
+:func:`spacegaits_ocp.records.read_solution`).  The stored solution is passed to
+:func:`~spacegaits_ocp.solve.solve` as ``warm``: the design search over a free stiffness, the
+presolve ladder and the warm-start cost (``solver.warm_start``) are skipped, and the local
+solve starts from it on the file's mesh (then refines and checks as usual).  It is the only
+start unless ``--starts N`` asks for N - 1 seeded guesses beside it.
 """
 
 from __future__ import annotations
@@ -36,6 +46,10 @@ def register(subparsers) -> None:
                         help="a problem file, or the name of a shipped problem (see spacegaits list)")
     parser.add_argument("--out", metavar="DIR", default=None,
                         help="output directory (default results/<name>/)")
+    parser.add_argument("--guess", metavar="RESULT_DIR", default=None,
+                        help="start from the solution in RESULT_DIR (a result of the same model and transcription "
+                        "method; quadruped: the same contact sequence; any mesh): skips the design search, the "
+                        "presolve ladder and the warm-start cost; the only start unless --starts N")
     add_solver_arguments(parser)
     parser.set_defaults(run=run)
 
@@ -44,7 +58,12 @@ def run(args) -> int:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     prob = problem_file.load(resolve_problem(args.problem))
     out = Path(args.out) if args.out else Path("results") / prob.name
-    result = solve(prob, starts=args.starts, workers=args.workers, seed=args.seed, progress=default_progress)
+    warm, starts = None, args.starts
+    if args.guess is not None:
+        warm = records.read_solution(args.guess, prob, source="command line", key="--guess")
+        starts = 1 if starts is None else starts
+        default_progress(f"{prob.name}: starting from {args.guess} (a solution of {warm.problem})")
+    result = solve(prob, starts=starts, workers=args.workers, seed=args.seed, warm=warm, progress=default_progress)
     summary = records.write_result(result, out, plots=not args.no_plots)
     print(records.outcome_line(result, summary, out))
     return 0 if result.success else 1

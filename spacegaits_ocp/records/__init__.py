@@ -2,7 +2,9 @@
 ``solution.json``, plots) and reads back, one module per model family.
 
 :func:`write_result` writes any :class:`~spacegaits_ocp.solve.result.SolveResult` by its back
-end; :func:`outcome_line` is the one line ``spacegaits solve`` prints.
+end; :func:`outcome_line` is the one line ``spacegaits solve`` prints; :func:`read_solution`
+reads a result directory back as a start of a compatible problem (``spacegaits solve
+--guess``).
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from spacegaits_ocp.records import biped, hzd, quadruped
-from spacegaits_ocp.solve import solve
+from spacegaits_ocp.solve import backend_for, solve
 from spacegaits_ocp.solve.result import SolveResult
 
 #: The writer of each back end's results (``write(result, out_dir, plots) -> summary``).
@@ -19,6 +21,48 @@ WRITERS = {
     "biped-hzd": hzd.write_hzd_results,
     "quadruped": quadruped.write_results,
 }
+
+#: The reader of each back end's result directories as a start
+#: (``read(result_dir, problem, source, key) -> solution``).
+READERS = {
+    "biped-collocation": biped.read_solution,
+    "biped-hzd": hzd.read_hzd_solution,
+    "quadruped": quadruped.read_solution,
+}
+
+
+def read_solution(result_dir, problem, source: str = "read_solution()", key: str = "result_dir"):
+    """A result directory of a compatible problem as a start of ``problem``: what
+    :func:`~spacegaits_ocp.solve.solve` takes as ``warm`` (its back end's ``warm_guess`` maps it
+    onto the problem's mesh).
+
+    Parameters
+    ----------
+    result_dir : str or pathlib.Path
+        Written by ``spacegaits solve`` (or :func:`write_result`) for a problem of the same model
+        and transcription method (the quadruped: and the same contact sequence); any mesh,
+        cost or design.
+    problem : Problem
+        The problem to start.
+    source, key : str
+        Named in the :class:`~spacegaits_ocp.errors.InputError` (the command line passes
+        ``"command line"``, ``"--guess"``).
+
+    Returns
+    -------
+    object
+        Biped free collocation: a :class:`~spacegaits_ocp.solution.Solution` with the problem's
+        model and robot parameters; HZD: a :class:`~spacegaits_ocp.records.hzd.HZDStart` (that
+        Solution and the NLP's blocks); quadruped: a
+        :class:`~spacegaits_ocp.records.quadruped.QuadrupedStart`.
+
+    Raises
+    ------
+    InputError
+        The directory is missing, has no ``solution.json`` (a folder written before
+        schema_version 2), or holds a result of another model, method or sequence.
+    """
+    return READERS[backend_for(problem).name](result_dir, problem, source=source, key=key)
 
 
 def write_result(result: SolveResult, out_dir, plots: bool = True) -> dict:
@@ -48,4 +92,4 @@ def solve_and_write(problem, out_dir, plots: bool = True, **solve_options) -> tu
     return result, write_result(result, out_dir, plots=plots)
 
 
-__all__ = ["WRITERS", "outcome_line", "solve_and_write", "write_result"]
+__all__ = ["READERS", "WRITERS", "outcome_line", "read_solution", "solve_and_write", "write_result"]

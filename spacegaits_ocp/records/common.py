@@ -7,7 +7,13 @@ Schema versions (``schema_version`` in summary.json and solution.json):
    result folders of that version are still read by ``simulate``, ``classify`` and the studies
    (their summary.json keys ``design.k``, ``gait``, ``model_parameters`` are unchanged).
 2. the biped's design and environment as the quadruped's; summary.json and solution.json
-   carry ``schema_version``.
+   carry ``schema_version``; every result directory has a ``solution.json`` (the biped's,
+   format ``spacegaits-biped-solution/1``, came with ``spacegaits solve --guess``: biped
+   folders written before it lack the file, and ``--guess`` says so).
+
+:func:`read_solution_json` reads a result directory's ``solution.json`` for
+:func:`spacegaits_ocp.records.read_solution`, with the message of an
+:class:`~spacegaits_ocp.errors.InputError` for every way it can be missing or unreadable.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.json_values import json_safe
 
 #: Version of the summary.json / solution.json layout written now.
@@ -43,6 +50,53 @@ def write_json(path: Path, data: dict, indent: int | None = 2) -> None:
 def read_summary(result_dir) -> dict:
     """summary.json of a result directory (any schema version)."""
     return json.loads((Path(result_dir) / "summary.json").read_text(encoding="utf-8"))
+
+
+def read_solution_json(result_dir, source: str, key: str, allowed: str) -> dict:
+    """The parsed ``solution.json`` of a result directory (any format: the caller checks it).
+
+    Parameters
+    ----------
+    result_dir : str or pathlib.Path
+        A directory written by ``spacegaits solve``.
+    source, key : str
+        Named in the :class:`~spacegaits_ocp.errors.InputError` (e.g. ``"command line"``,
+        ``"--guess"``); its value is the directory.
+    allowed : str
+        What the caller accepts (the start of the error's "allowed" text).
+
+    Raises
+    ------
+    InputError
+        When the directory does not exist, has no ``solution.json`` (the message tells a folder
+        written before schema_version 2 from one that is not a result directory at all), or the
+        file is not a JSON object.
+    """
+    path = Path(result_dir)
+    if not path.is_dir():
+        raise InputError(source, key, str(result_dir), f"{allowed}; {path} is not a directory")
+    file = path / "solution.json"
+    if not file.is_file():
+        summary = path / "summary.json"
+        if not summary.is_file():
+            why = f"{path} has neither solution.json nor summary.json: not a result directory of spacegaits solve"
+        else:
+            try:
+                version = json.loads(summary.read_text(encoding="utf-8")).get("schema_version", 1)
+            except (json.JSONDecodeError, UnicodeDecodeError, AttributeError):
+                version = "unreadable"
+            when = (f"before schema_version {SCHEMA_VERSION}" if isinstance(version, int) and version < SCHEMA_VERSION
+                    else "before biped result directories had one")
+            why = (f"{path} has no solution.json: it was written {when} (its summary.json has schema_version "
+                   f"{version}); solve its problem again to write one")
+        raise InputError(source, key, str(result_dir), f"{allowed}; {why}")
+    try:
+        data = json.loads(file.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise InputError(source, key, str(result_dir), f"{allowed}; {file} is not valid JSON: {err}") from None
+    if not isinstance(data, dict):
+        raise InputError(source, key, str(result_dir), f"{allowed}; {file} is not a JSON object")
+    return data
 
 
 def solve_extras(result) -> dict:

@@ -10,6 +10,8 @@ mesh point k).  Keys:
 ``problem``         problem name; ``problem_file`` its path (or null)
 ``model``           "quadruped_sagittal" or "quadruped_coronal"
 ``success``         the solve's verdict (IPOPT and every check)
+``costs``           {seed, J1, J2, J3} of the stride (absent in files written before
+                    ``--guess``)
 ``parameters``      {name: value} of the model's parameter vector (the
                     ``SagittalParameters`` / ``CoronalParameters`` fields, SI
                     units; ``k`` and ``c`` are the values the dynamics used, i.e.
@@ -43,7 +45,9 @@ mesh point k).  Keys:
 ``liftoff_angles``   {leg: leg angle [rad] at lift-off}
 ``initial_state``   {"phase": name of phase 0, "x": its state at t = 0}
 
-:func:`load_result` returns these as a :class:`QuadrupedResultRecord`.
+:func:`load_result` returns these as a :class:`QuadrupedResultRecord`; :func:`read_solution`
+as a :class:`QuadrupedStart` that starts another solve of the same model and sequence
+(``spacegaits solve PROBLEM --guess RESULT_DIR``).
 """
 
 from __future__ import annotations
@@ -62,11 +66,14 @@ from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagitta
 from spacegaits_ocp.records.common import (
     SCHEMA_VERSION,
     json_safe,
+    read_solution_json,
+    read_summary,
     solve_extras,
     summary_head,
     write_json,
     write_search_plot,
 )
+from spacegaits_ocp.solve.backends.quadruped import quadruped_setup
 from spacegaits_ocp.solve.result import SolveResult
 
 SOLUTION_FORMAT = "spacegaits-quadruped-solution/1"
@@ -226,6 +233,11 @@ def load_result(result_dir) -> QuadrupedResultRecord:
     if not isinstance(data, dict) or data.get("format") != SOLUTION_FORMAT:
         raise InputError(str(file), "format", data.get("format") if isinstance(data, dict) else None,
                          repr(SOLUTION_FORMAT))
+    return record_from_dict(data, file)
+
+
+def record_from_dict(data: dict, file: Path) -> QuadrupedResultRecord:
+    """A :class:`QuadrupedResultRecord` from a solution.json's content (``file``: where it was read)."""
     phases = []
     for ph in data["phases"]:
         phases.append(PhaseRecord(
@@ -248,6 +260,125 @@ def load_result(result_dir) -> QuadrupedResultRecord:
         touchdown_angles={k: float(v) for k, v in data["touchdown_angles"].items()},
         liftoff_angles={k: float(v) for k, v in data["liftoff_angles"].items()},
         initial_state=init, path=file.parent)
+
+
+@dataclass
+class StoredStride:
+    """What :meth:`~spacegaits_ocp.transcription.quadruped_gait.QuadrupedGaitOCP.guess_from_result`
+    reads of a solved stride (the fields of a ``QuadrupedGaitResult`` that it uses), from a
+    :class:`QuadrupedResultRecord`.
+
+    Attributes
+    ----------
+    sequence : list of str
+    durations : numpy.ndarray
+        (n,) phase durations [s].
+    k, l0, d : float
+        The leg's own stiffness [N/m] (before any soil in series), rest length [m], CoM-to-hip
+        distance [m] (v in the coronal plane).
+    stride_length : float
+        [m].
+    phases : list of PhaseRecord
+        Phase-local mesh and collocation times, X, Xc, U, p and duration of each phase.
+    """
+
+    sequence: list
+    durations: np.ndarray
+    k: float
+    l0: float
+    d: float
+    stride_length: float
+    phases: list
+
+
+@dataclass
+class QuadrupedStart:
+    """A stored quadruped stride as a start of a compatible problem (same model and contact
+    sequence): the quadruped back end's ``warm_guess`` reads :attr:`result`.
+
+    Attributes
+    ----------
+    record : QuadrupedResultRecord
+        The solution.json as read.
+    result : StoredStride
+    costs : dict
+        The costs of the stored stride (from solution.json, else summary.json; empty when
+        neither has them).
+    """
+
+    record: QuadrupedResultRecord
+    result: StoredStride
+    costs: dict = field(default_factory=dict)
+
+    @property
+    def problem(self) -> str:
+        """Name of the problem it solved."""
+        return self.record.problem
+
+    @property
+    def design(self) -> dict:
+        """k [N/m] (the leg's), l0 [m], d [m]."""
+        return {"k": self.result.k, "l0": self.result.l0, "d": self.result.d}
+
+    @property
+    def stiffness(self) -> float:
+        return self.result.k
+
+
+def read_solution(result_dir, problem, source: str = "read_solution()", key: str = "result_dir") -> QuadrupedStart:
+    """The stride stored in a quadruped result directory, as a start of ``problem``.
+
+    Parameters
+    ----------
+    result_dir : str or pathlib.Path
+        Written by ``spacegaits solve`` for a quadruped problem.
+    problem : Problem
+        The problem to start from it: the same model and contact sequence (``gait.sequence``,
+        as a name or a list); any mesh, cost, design or environment.
+    source, key : str
+        Named in the :class:`~spacegaits_ocp.errors.InputError` (``"command line"``, ``"--guess"``).
+
+    Returns
+    -------
+    QuadrupedStart
+
+    Raises
+    ------
+    InputError
+        A missing or unreadable directory, a file of another format, model or sequence.
+    """
+    path = Path(result_dir)
+    file = path / "solution.json"
+    sequence = _problem_sequence(problem)
+    allowed = (f"a result directory of a {problem.model!r} problem with the contact sequence {sequence} "
+               f"(solution.json of format {SOLUTION_FORMAT!r})")
+    data = read_solution_json(path, source, key, allowed)
+    if data.get("format") != SOLUTION_FORMAT:
+        raise InputError(source, key, str(path), f"{allowed}; {path} holds format {data.get('format')!r}"
+                         + (f" (model {data['model']!r})" if data.get("model") else ""))
+    if data.get("model") != problem.model:
+        raise InputError(source, key, str(path), f"{allowed}; {path} holds model {data.get('model')!r}")
+    if list(data.get("sequence") or []) != sequence:
+        raise InputError(source, key, str(path), f"{allowed}; {path} holds the sequence {data.get('sequence')}")
+    try:
+        record = record_from_dict(data, file)
+    except (KeyError, TypeError, ValueError) as err:
+        raise InputError(source, key, str(path), f"{allowed}; {file} is incomplete ({type(err).__name__}: {err})") \
+            from None
+    design = record.design
+    stride = StoredStride(sequence=record.sequence, durations=record.durations, k=design.get("k_leg", design["k"]),
+                          l0=design["l0"], d=design["d"], stride_length=record.stride_length, phases=record.phases)
+    costs = data.get("costs")
+    if costs is None and (path / "summary.json").is_file():
+        costs = read_summary(path).get("costs")
+    return QuadrupedStart(record=record, result=stride, costs={c: float(v) for c, v in (costs or {}).items()})
+
+
+def _problem_sequence(problem) -> list[str]:
+    """The validated contact sequence of a quadruped problem (phase names)."""
+    settings = quadruped_setup(problem).settings
+    model = coronal_model() if problem.model == "quadruped_coronal" else sagittal_model()
+    return list(settings.sequence(model, str(problem.path or "<problem>"), key="gait.sequence"))
 
 
 def write_trajectory(table: dict, columns, path: Path) -> None:
@@ -311,6 +442,7 @@ def solution_dict(prob, ocp, res, success: bool) -> dict:
         "problem_file": str(prob.path) if prob.path else None,
         "model": prob.model,
         "success": success,
+        "costs": res.costs,
         "parameters": dict(zip(names, p0)),
         "parameter_names": names,
         "design": {"k": float(p0[names.index("k")]), "l0": res.l0, "d": res.d, "k_leg": res.k},
