@@ -3,16 +3,16 @@
 ``quadruped``; ``common`` for what they share), and :mod:`.results` for any solve.
 
 The names of :mod:`.results` (``write_result``, ``outcome_line``, ``solve_and_write``,
-``WRITERS``, ``PLOTS``) are available here too.  They load on first use (PEP 562): the
-package's modules import CasADi and scipy through the solve layer, and the command line builds
-its parser from ``records.common`` without them.
+``read_solution``, ``READERS``, ``WRITERS``, ``PLOTS``) are available here too.  They load on
+first use (PEP 562): the package's modules import CasADi and scipy through the solve layer,
+and the command line builds its parser from ``records.common`` without them.
 """
 
 from __future__ import annotations
 
 from importlib import import_module
 
-_RESULTS = ("WRITERS", "PLOTS", "outcome_line", "solve_and_write", "write_result")
+_RESULTS = ("READERS", "WRITERS", "PLOTS", "outcome_line", "read_solution", "solve_and_write", "write_result")
 
 
 def __getattr__(name: str):
