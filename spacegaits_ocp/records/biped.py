@@ -160,6 +160,7 @@ def summary_dict(report: SolveResult) -> dict:
             "step_time": metrics["step_time"],
             "speed": metrics["speed"],
             "clearance": bool(pr["gait"]["clearance"]),
+            "leg_deflection_max": pr["gait"]["leg_deflection_max"],
         },
         "metrics": metrics,
         "model_parameters": sol.params.to_dict(),

@@ -51,7 +51,8 @@ from spacegaits_ocp.problem import SCHEMA, load
 
 RTOL = 1e-10
 ATOL = 1e-10
-#: Hip height (fraction of l0) below which the robot has fallen.
+#: Hip height, as a fraction of the shortest leg the gait may have (l0 less the problem's
+#: gait.leg_deflection_max), below which the robot has fallen.
 FALL_HEIGHT = 0.5
 #: A step that has not touched down after this multiple of the nominal step time fails.
 TIMEOUT_FACTOR = 3.0
@@ -124,16 +125,21 @@ class ClosedLoop:
         false``, as the seed's "foot scuffing is not considered"): no scuff event, and touchdown
         is the downward zero of ``y_swing + SCUFF_GUARD max(0, theta- - theta)``, which on the
         orbit vanishes only at the designed end of the step theta-.
+    leg_deflection_max : float
+        The problem's bound on the leg deflections [m]: the robot has fallen when the hip is
+        below FALL_HEIGHT (l0 - leg_deflection_max).
     """
 
     def __init__(self, model: BipedModel, hzd: BipedHZDModel | None, vc: VirtualConstraints, p: np.ndarray,
-                 step_length: float, eps: float = EPSILON, scuffing: bool = False):
+                 step_length: float, eps: float = EPSILON, scuffing: bool = False,
+                 leg_deflection_max: float = 0.0):
         self.model, self.hzd, self.vc, self.p = model, hzd, vc, np.asarray(p, float)
         self.controller = VirtualConstraintController(model, hzd, vc, self.p, eps)
         self.x_touchdown = TOUCHDOWN_AHEAD * step_length
         self.l0 = float(self.p[PARAM_NAMES.index("leg_length")])
         self.scuff = SCUFF_DEPTH * self.l0
         self.scuffing = scuffing
+        self.fall_height = FALL_HEIGHT * (self.l0 - leg_deflection_max)
         self.gains = self.controller.gains
 
     def rhs(self, _t, x):
@@ -174,7 +180,7 @@ class ClosedLoop:
         scuff.direction = -1
 
         def fallen(_t, x):
-            return (self.l0 + x[2]) * np.cos(x[4]) - FALL_HEIGHT * self.l0
+            return (self.l0 + x[2]) * np.cos(x[4]) - self.fall_height
 
         fallen.terminal = True
         fallen.direction = -1
@@ -500,8 +506,9 @@ def simulate_result_dir(result_dir: Path, steps: int = 65, out: Path | None = No
     hzd = build_biped_hzd(model, gait.vc.degree) if gait.vc.source == "hzd" else None
     p = gait.params.vector(gait.stiffness)
     # a gait solved without clearance (summary.json's gait.clearance) may scuff inside the step
-    loop = ClosedLoop(model, hzd, gait.vc, p, gait.step_length,
-                      scuffing=not gait.summary.get("gait", {}).get("clearance", True))
+    g = gait.summary.get("gait", {})
+    loop = ClosedLoop(model, hzd, gait.vc, p, gait.step_length, scuffing=not g.get("clearance", True),
+                      leg_deflection_max=g.get("leg_deflection_max", 0.0))
     act = _actuator_limits(gait.summary)
     limits = np.array([act["torque_max"]] * 2 + [act["force_max"]] * 2)
     walker = Walker(loop, gait.params, gait.step_time, limits)

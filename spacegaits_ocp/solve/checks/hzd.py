@@ -39,8 +39,8 @@ class FastClosedLoop(ClosedLoop):
     less call overhead; the step, events and tolerances are the parent's)."""
 
     def __init__(self, model: BipedModel, hzd: BipedHZDModel, vc: VirtualConstraints, p, step_length: float,
-                 closed_loop=None, scuffing: bool = False):
-        super().__init__(model, hzd, vc, p, step_length, scuffing=scuffing)
+                 closed_loop=None, scuffing: bool = False, leg_deflection_max: float = 0.0):
+        super().__init__(model, hzd, vc, p, step_length, scuffing=scuffing, leg_deflection_max=leg_deflection_max)
         self._rhs = FastFunction(closed_loop if closed_loop is not None else hzd.closed_loop)
         self._kin = FastFunction(model.kinematics)
         self._swing = model.kinematics.name_out().index("swing_foot")
@@ -89,7 +89,7 @@ def check_hzd_solution(sol: HZDSolution, problem: Problem) -> CheckReport:
     # The full closed loop from the post-impact state on the surface.
     vc = VirtualConstraints(a=sol.a, theta_plus=sol.theta_plus, theta_minus=sol.theta_minus, source="hzd")
     loop = FastClosedLoop(model, sol.hzd, vc, p, sol.step_length, closed_loop=fns.closed_loop,
-                          scuffing=not gait["clearance"])
+                          scuffing=not gait["clearance"], leg_deflection_max=gait["leg_deflection_max"])
     x0 = sol.X[:, 0]
     step = loop.step(x0, 1.5 * sol.step_time + 0.1, samples=tol["dense_points"] * SAMPLE_INTERVALS)
     ref = sol.sample_states(step.t)
