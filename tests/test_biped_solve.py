@@ -136,7 +136,7 @@ def test_free_stiffness_with_the_k0_start_never_costs_more(solved):
     from spacegaits_ocp.solve import solve
 
     zero = solved("biped_J3_k0")
-    prob = load(PROBLEM_DIR / "biped_J3_kfree.toml").with_changes({"solver.starts": 1})
+    prob = load(PROBLEM_DIR / "biped_J3_kfree.toml").with_changes({"solver.starts": 1, "search.method": "local"})
     free = solve(prob, also_from=[zero.solution], progress=None)
     assert free.success, free.reason
     assert free.solution.costs["J3"] <= zero.solution.costs["J3"] * 1.0001

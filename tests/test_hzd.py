@@ -29,6 +29,8 @@ from spacegaits_ocp.transcription.hzd import (
 ROOT = Path(__file__).resolve().parent.parent
 HZD_PROBLEMS = ["biped_hzd_J1_k0", "biped_hzd_J1_kfree", "biped_hzd_J2_k0", "biped_hzd_J2_kfree",
                 "biped_hzd_J3_k0", "biped_hzd_J3_kfree"]
+#: The seed's Table II reading (clearance off: the closed-loop check without a scuff event).
+SEED_PROBLEMS = [f"biped_hzd_seed_{c}_{k}" for c in ("J1", "J2", "J3") for k in ("k0", "kfree")]
 _SOLVED: dict = {}
 
 
@@ -152,7 +154,7 @@ def test_hzd_input_errors():
 
 
 # ------------------------------------------------------------------ shipped problems
-@pytest.mark.parametrize("name", HZD_PROBLEMS)
+@pytest.mark.parametrize("name", HZD_PROBLEMS + SEED_PROBLEMS)
 def test_shipped_hzd_problem_solves_stably(name):
     rep = solved_hzd(name)
     assert rep.success, rep.reason

@@ -240,7 +240,8 @@ def test_the_pose_of_the_table_is_the_pose_of_the_constraint():
 def test_fixed_pose_holds_at_the_solution_of_a_coarse_solve():
     from spacegaits_ocp.solve import solve
 
-    prob = load(PROBLEM_DIR / "study_pose_J1_kfree.toml").with_changes({**COARSE, "solver.starts": 1})
+    prob = load(PROBLEM_DIR / "study_pose_J1_kfree.toml").with_changes(
+        {**COARSE, "solver.starts": 1, "search.method": "local"})
     rep = solve(prob, progress=None)
     sol = rep.solution
     assert sol.solver.success, sol.solver.status
