@@ -28,6 +28,10 @@ from spacegaits_ocp.shipped import resolve_problem
 #: J3 weight study: the base problem (J3, k free) and the weights [-] (seed: 0.001 to 0.01,
 #: with its chosen 0.0032).
 GAMMA_PROBLEM = "problems/biped_J3_kfree.toml"
+#: Each gamma's case is solved by the local multistart (``search.method = "local"``): the study's
+#: continuation over gamma (ascending, descending, seeded from Fig. 2) is its global strategy, and
+#: sixteen design searches would take hours.  The Table II J3 optimum is the design search's.
+GAMMA_CHANGES = {"search.method": "local"}
 GAMMA_VALUES = (0.001, 0.0025, 0.0032, 0.004, 0.0055, 0.007, 0.0085, 0.01)
 #: Cold starts per gamma in the ascending pass.
 GAMMA_STARTS = 2
@@ -165,7 +169,8 @@ def gamma_markdown(points: list[GammaPoint], cold: dict, optima: dict) -> str:
              f"(problems/biped_J3_kfree.toml, gamma set per case), each gamma solved from {GAMMA_STARTS} cold "
              "start(s) and from the optima of its neighbours (ascending, then descending pass), then once more "
              "ascending from the gait of the least fixed-k J3 of Fig. 2 (fig2.csv); the lowest successful J3 is "
-             "kept; cases in gamma_cases/. `cold J3` is a cold-start-only solve (gamma_sweep/, `spacegaits sweep`) where "
+             "kept; cases in gamma_cases/, each by the local multistart (search.method = local: the continuation "
+             "over gamma is this study's search). `cold J3` is a cold-start-only solve (gamma_sweep/, `spacegaits sweep`) where "
              "one exists. Share = gamma J1 / J3."), "",
              "| gamma | J1 | J2 | J3 | share gamma J1 | regime | k_opt [N/m] | success | cold J3 | cold k |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -248,7 +253,8 @@ def run_gamma(results: Path, solve: bool = True, progress=print, values=GAMMA_VA
     from spacegaits_ocp.plots.study import plot_gamma  # matplotlib only when the figure is drawn
 
     results = Path(results)
-    base = problem_file.load(resolve_problem(GAMMA_PROBLEM))
+    # the study's own continuation over gamma is its search: each case by the local multistart
+    base = problem_file.load(resolve_problem(GAMMA_PROBLEM)).with_changes(GAMMA_CHANGES)
     order = sorted(values)
     case_dir = {g: results / "gamma_cases" / f"gamma={g:g}" for g in order}
     final: dict[float, dict] = {}
