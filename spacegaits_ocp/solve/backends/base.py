@@ -94,9 +94,16 @@ class Backend:
 
     # ------------------------------------------------------------ guesses
     def cold_guesses(self, ocp, starts: int, seed: int) -> list[np.ndarray]:
-        """``starts`` decision vectors: the back end's default guess, then seeded variations
-        (``numpy.random.default_rng([seed, i])`` for guess i)."""
-        raise NotImplementedError
+        """``starts`` decision vectors: the NLP's default guess shape, then seeded variations of it
+        (``numpy.random.default_rng([seed, i])`` for guess i), each made a vector by
+        :meth:`guess_of_shape`."""
+        shapes = [ocp.default_shape()] + [ocp.random_shape(np.random.default_rng([seed, i]))
+                                          for i in range(1, starts)]
+        return [self.guess_of_shape(ocp, s) for s in shapes]
+
+    def guess_of_shape(self, ocp, shape) -> np.ndarray:
+        """The decision vector of a guess shape (the NLP's ``guess_from_shape``)."""
+        return ocp.guess_from_shape(shape)
 
     def warm_guess(self, ocp, solution) -> np.ndarray:
         """A decision vector of ``ocp`` from a solution of a compatible problem (same model and

@@ -102,10 +102,9 @@ def extract(ocp: BipedGaitOCP, res: NLPResult, info) -> Solution:
     )
 
 
-class BipedCollocation(Backend):
-    """The biped's periodic step by free direct collocation."""
-
-    name = "biped-collocation"
+class BipedBackend(Backend):
+    """What the biped's two back ends share: the model Functions (built once per back end), the
+    IPOPT options and the chains beside the design search's profile."""
 
     def __init__(self):
         self._model = None
@@ -116,6 +115,18 @@ class BipedCollocation(Backend):
         if self._model is None:
             self._model = build_biped()
         return self._model
+
+    def ipopt_options(self, ocp, warm):
+        return {**super().ipopt_options(ocp, warm), **IPOPT_OPTIONS}
+
+    def profile_costs(self, problem):
+        return PROFILE_COSTS[problem.cost]
+
+
+class BipedCollocation(BipedBackend):
+    """The biped's periodic step by free direct collocation."""
+
+    name = "biped-collocation"
 
     def build(self, problem, mesh=None, cost=None) -> BipedGaitOCP:
         mesh = self.initial_mesh(problem) if mesh is None else mesh
@@ -132,14 +143,6 @@ class BipedCollocation(Backend):
     def mesh_ladder(self, problem) -> list[np.ndarray]:
         tr = problem["transcription"]
         return [uniform(n) for n in presolve_ladder(tr["presolve"], tr["intervals"])]
-
-    def ipopt_options(self, ocp, warm):
-        return {**super().ipopt_options(ocp, warm), **IPOPT_OPTIONS}
-
-    def cold_guesses(self, ocp, starts, seed):
-        shapes = [ocp.default_shape()] + [ocp.random_shape(np.random.default_rng([seed, i]))
-                                          for i in range(1, starts)]
-        return [ocp.guess_from_shape(s) for s in shapes]
 
     def warm_guess(self, ocp, solution):
         return ocp.guess_from_solution(solution)
@@ -160,8 +163,6 @@ class BipedCollocation(Backend):
     def warm_start_cost(self, problem):
         return warm_start_cost(problem)
 
-    def profile_costs(self, problem):
-        return PROFILE_COSTS[problem.cost]
 
     def describe(self, solution, report):
         chk = report.checks

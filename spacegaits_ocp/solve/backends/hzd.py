@@ -15,10 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from spacegaits_ocp.models.biped import build_biped
 from spacegaits_ocp.models.biped_hzd import build_biped_hzd
-from spacegaits_ocp.solve.backends.base import Backend
-from spacegaits_ocp.solve.backends.biped import IPOPT_OPTIONS, PROFILE_COSTS
+from spacegaits_ocp.solve.backends.biped import BipedBackend
 from spacegaits_ocp.solve.checks.hzd import check_hzd_solution
 from spacegaits_ocp.solve.hzd_solution import extract
 from spacegaits_ocp.transcription.hzd import BipedHZDOCP, validate
@@ -27,21 +25,15 @@ from spacegaits_ocp.transcription.hzd import BipedHZDOCP, validate
 FIT_SAMPLES = 81
 
 
-class BipedHZD(Backend):
+class BipedHZD(BipedBackend):
     """The biped's periodic step by hybrid zero dynamics."""
 
     name = "biped-hzd"
 
     def __init__(self):
-        self._model = None
+        super().__init__()
         self._hzd: dict[int, object] = {}
         self._fixed: dict[tuple, BipedHZDOCP] = {}
-
-    @property
-    def model(self):
-        if self._model is None:
-            self._model = build_biped()
-        return self._model
 
     def hzd_model(self, degree: int):
         """The HZD Functions of Bezier degree ``degree`` (built once)."""
@@ -67,14 +59,6 @@ class BipedHZD(Backend):
     def expand(self, ocp) -> bool:
         return ocp.expand
 
-    def ipopt_options(self, ocp, warm):
-        return {**super().ipopt_options(ocp, warm), **IPOPT_OPTIONS}
-
-    def cold_guesses(self, ocp, starts, seed):
-        shapes = [ocp.default_shape()] + [ocp.random_shape(np.random.default_rng([seed, i]))
-                                          for i in range(1, starts)]
-        return [ocp.guess_from_shape(s) for s in shapes]
-
     def warm_guess(self, ocp, solution):
         blocks = getattr(solution, "blocks", None)
         if blocks:
@@ -94,8 +78,6 @@ class BipedHZD(Backend):
     def max_refinements(self, problem) -> int:
         return 0
 
-    def profile_costs(self, problem):
-        return PROFILE_COSTS[problem.cost]
 
     def describe(self, solution, report):
         return (f"{solution.cost} = {solution.costs[solution.cost]:.6g}, k = {solution.stiffness:.1f} N/m, "

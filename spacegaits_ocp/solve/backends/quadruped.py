@@ -299,10 +299,8 @@ class Quadruped(Backend):
     def expand(self, ocp) -> bool:
         return False
 
-    def cold_guesses(self, ocp, starts, seed):
-        shapes = [ocp.default_shape()] + [ocp.random_shape(np.random.default_rng([seed, i]))
-                                          for i in range(1, starts)]
-        return [ocp.guess(s) for s in shapes]
+    def guess_of_shape(self, ocp, shape):
+        return ocp.guess(shape)
 
     def warm_guess(self, ocp, solution):
         return ocp.guess_from_result(solution.result)
