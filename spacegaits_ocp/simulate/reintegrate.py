@@ -14,6 +14,8 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from spacegaits_ocp.fast_function import FastFunction
+
 RTOL = 1e-11
 ATOL = 1e-11
 
@@ -46,7 +48,17 @@ class Reintegration:
     interval_dense: np.ndarray
 
 
-def _rhs(ode: ca.Function, u: np.ndarray, p: np.ndarray):
+def _evaluator(ode):
+    """``ode(x, u, p) -> xdot`` as numpy: a CasADi Function through a buffer
+    (:class:`~spacegaits_ocp.fast_function.FastFunction`, the same arithmetic at a twentieth of
+    a plain call's overhead), any other callable as it is."""
+    if not isinstance(ode, ca.Function):
+        return ode
+    fast = FastFunction(ode)
+    return lambda x, u, p: fast.call_nocopy(x, u, p)[0].copy()
+
+
+def _rhs(ode, u: np.ndarray, p: np.ndarray):
     def f(_t, x):
         return np.asarray(ode(x, u, p)).ravel()
 
@@ -83,6 +95,7 @@ def reintegrate(ode: ca.Function, mesh_times: np.ndarray, X: np.ndarray, Xc_time
     glob = 0.0
     t_dense, x_dense, u_dense, k_dense = [], [], [], []
     x = X[:, 0].copy()
+    ode = _evaluator(ode)
     for k in range(N):
         t0, t1 = mesh_times[k], mesh_times[k + 1]
         f = _rhs(ode, U[:, k], p)
@@ -113,7 +126,7 @@ def reintegrate(ode: ca.Function, mesh_times: np.ndarray, X: np.ndarray, Xc_time
 def integrate_passive(ode: ca.Function, x0: np.ndarray, duration: float, nu: int, p: np.ndarray,
                       samples: int = 200) -> tuple[np.ndarray, np.ndarray]:
     """Integrate with u = 0 from x0 for ``duration`` [s]; returns (t (n,), x (nx, n))."""
-    f = _rhs(ode, np.zeros(nu), p)
+    f = _rhs(_evaluator(ode), np.zeros(nu), p)
     t = np.linspace(0.0, duration, samples)
     sol = solve_ivp(f, (0.0, duration), x0, method="DOP853", rtol=1e-12, atol=1e-12, t_eval=t)
     return sol.t, sol.y

@@ -1,0 +1,67 @@
+"""Benchmark: what the one-start local solve of the main job spends outside IPOPT.
+
+Run: ``python benchmarks/overhead.py [--repeat R]``.  Writes a copy of the shipped
+``biped_J1_kfree`` with ``[search] method = "local"`` into a temporary directory and runs
+``spacegaits solve THAT.toml --starts 1 --no-plots`` there as a new process, R times (default
+3). Each run reports its whole wall time, IPOPT's wall time from the ``summary.json`` it wrote
+(all the solves of the refinement), and the difference: imports, NLP and solver builds,
+checks, writing the files. It also reports the wall time of ``python -c "import
+spacegaits_ocp.cli"``, the import share. Target (issue 6): under 0.7 s outside IPOPT on this
+2-core machine with a warm kernel cache.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from spacegaits_ocp.shipped import problem_path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def run_once(workdir: Path, problem: Path) -> tuple[float, float]:
+    """(whole wall time [s], IPOPT wall time [s]) of one solve command."""
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
+    out = workdir / "out"
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "spacegaits_ocp", "solve", str(problem), "--starts", "1", "--no-plots",
+                    "--out", str(out)], cwd=workdir, env=env, check=False, capture_output=True)
+    wall = time.perf_counter() - t0
+    solver = json.loads((out / "summary.json").read_text())["solver"]
+    return wall, float(solver["wall_time_s"])
+
+
+def import_time(workdir: Path) -> float:
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import spacegaits_ocp.cli"], cwd=workdir, env=env, check=True)
+    return time.perf_counter() - t0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args(argv)
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        problem = work / "biped_J1_kfree_local.toml"
+        text = problem_path("biped_J1_kfree").read_text().replace('name = "biped_J1_kfree"',
+                                                                 'name = "biped_J1_kfree_local"')
+        problem.write_text(text + '\n[search]\nmethod = "local"\n')
+        print(f"{'run':>4s} {'total s':>8s} {'IPOPT s':>8s} {'outside IPOPT s':>16s}")
+        for i in range(args.repeat):
+            wall, ipopt = run_once(work, problem)
+            print(f"{i:4d} {wall:8.2f} {ipopt:8.2f} {wall - ipopt:16.2f}", flush=True)
+        print(f"import spacegaits_ocp.cli: {import_time(work):.2f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
