@@ -191,6 +191,9 @@ class TwoBasinBackend:
     def profile_costs(self, problem):
         return ()
 
+    def point_details(self, solution):
+        return {}
+
     def describe(self, solution, report):
         return f"f = {solution.costs[solution.cost]:.6g} at k = {solution.k:.6g}"
 

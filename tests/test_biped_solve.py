@@ -170,12 +170,12 @@ def test_outputs_summary_and_trajectory(solved, tmp_path):
     assert np.all(np.diff(t) > 0)
     for png in ("stick_figure.png", "joints.png", "leg_forces.png", "com.png", "grf.png"):
         assert (tmp_path / png).stat().st_size > 10_000
-    assert on_disk["files"] == ["summary.json", "trajectory.csv", "stick_figure.png", "joints.png", "leg_forces.png",
-                                "com.png", "grf.png"]
+    assert on_disk["files"] == ["summary.json", "trajectory.csv", "solution.json", "stick_figure.png", "joints.png",
+                                "leg_forces.png", "com.png", "grf.png"]
     # by default a result directory keeps two figures
     write_results(rep, tmp_path / "default")
     assert sorted(p.name for p in (tmp_path / "default").iterdir()) == \
-        ["leg_forces.png", "stick_figure.png", "summary.json", "trajectory.csv"]
+        ["leg_forces.png", "solution.json", "stick_figure.png", "summary.json", "trajectory.csv"]
     assert summary["metrics"]["max_stance_spring_energy"] > 1.0
 
 

@@ -274,7 +274,8 @@ def test_gamma_continuation_and_pose_commands_write_their_tables(tmp_path, monke
     # read back, not solved again
     again = gamma.run_gamma(tmp_path, values=(0.002, 0.006), changes=COARSE, progress=None)
     assert [p.J3 for p in again] == [p.J3 for p in points]
-    rows = pose.run_pose(tmp_path, changes={**COARSE, "solver.starts": 1}, progress=None)
+    # the pose cases by the local multistart here (the design search is tested in test_search.py)
+    rows = pose.run_pose(tmp_path, changes={**COARSE, "solver.starts": 1, "search.method": "local"}, progress=None)
     assert {r.cost for r in rows} == {"J1", "J2"}
     assert "| J1 |" in (tmp_path / "pose.md").read_text() and (tmp_path / "pose.csv").is_file()
 

@@ -19,10 +19,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
 from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.fast_function import FastFunction
 from spacegaits_ocp.models.biped import BipedModel
 from spacegaits_ocp.models.biped_hzd import BipedHZDModel, build_affine_dynamics
 
@@ -33,6 +35,14 @@ EPSILON = 0.02
 def gains(eps: float = EPSILON) -> np.ndarray:
     """(kp [1/s^2], kd [1/s]) of a critically damped output dynamics with time constant eps [s]."""
     return np.array([1.0 / eps**2, 2.0 / eps])
+
+
+def _dense_buffered(fn: ca.Function) -> FastFunction:
+    """``fn`` with dense outputs, evaluated through a buffer (a call from numpy in the
+    simulator's right-hand side)."""
+    args = fn.sx_in()
+    return FastFunction(ca.Function(fn.name() + "_dense", args, [ca.densify(o) for o in fn.call(args)],
+                                    fn.name_in(), fn.name_out()))
 
 
 @dataclass
@@ -106,7 +116,7 @@ class VirtualConstraintController:
     def __init__(self, model: BipedModel, hzd: BipedHZDModel | None, vc: VirtualConstraints, p: np.ndarray,
                  eps: float = EPSILON):
         self.model, self.hzd, self.vc, self.p = model, hzd, vc, np.asarray(p, float)
-        self._affine = build_affine_dynamics(model) if vc.spline is not None else None
+        self._affine = _dense_buffered(build_affine_dynamics(model)) if vc.spline is not None else None
         self.gains = gains(eps)
         self._args = (vc.a, vc.theta_plus, vc.theta_minus, self.gains, self.p)
 
@@ -116,8 +126,8 @@ class VirtualConstraintController:
         th, thd = q[4], dq[4]
         sp = self.vc.spline
         h, dh, ddh = sp(th), sp(th, 1), sp(th, 2)
-        f0, B = (np.array(v) for v in self._affine(q, dq, self.p))
-        f0 = f0.ravel()
+        f0, B = self._affine(q, dq, self.p)
+        B = B.reshape(-1, f0.size).T  # column-major (5, 4)
         y = q[:4] - h
         dy = dq[:4] - dh * thd
         Lf = f0[:4] - dh * f0[4] - ddh * thd**2

@@ -273,7 +273,7 @@ def local_solve(problem, starts: int | None = None, workers: int | None = None, 
         warm = _provisional(backend, ocp0, res0)
         starts = 1
         ladder = []
-    _log(progress, f"{problem.name}: {backend.name}, {problem.cost}, {max(starts, warm is not None)} start(s)"
+    _log(progress, f"{problem.name}: {backend.name}, {problem.cost}, {max(starts, int(warm is not None))} start(s)"
          + (f" and {len(also_from)} from other optima" if also_from else ""))
     ms, ocp, res = ladder_multistart(None, warm, starts)
     meshes = [h["mesh"] for h in history if h.get("role") == "presolve"]
