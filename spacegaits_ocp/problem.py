@@ -91,6 +91,10 @@ SEARCH_TABLE: dict[str, Key] = {
                         lo=1, hi=20),
     "intervals": Key(int, 0, doc="profile: mesh intervals (per phase) of the profile and the joint solves that "
                      "follow it (0: transcription.intervals; HZD has one quadrature)", lo=0, hi=2000),
+    "local_points": Key(bool, False, doc="profile: also solve every grid k by the file's own local multistart "
+                        "with k held (its cold starts, warm-start cost and presolve ladder, on the file's mesh, "
+                        "as `solve` with design.k_mode = 'fixed' does), start joint solves from their lowest "
+                        "local minima and hold the certificate against them too"),
 }
 
 

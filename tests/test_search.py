@@ -59,6 +59,29 @@ def test_the_search_finds_the_better_basin(two_basins):
     assert len(found.search["profile"]) == 11 and all(p["success"] for p in found.search["profile"])
 
 
+def test_local_points_hold_k_at_each_grid_value_and_bound_the_reported_optimum(monkeypatch):
+    """``search.local_points``: the file's own local solve at every grid k with k held; the
+    reported optimum is at or below each of them, and the search still finds the better basin."""
+    from spacegaits_ocp.solve import backends
+    from spacegaits_ocp.solve.search import search_solve
+
+    be = TwoBasinBackend()
+    monkeypatch.setitem(backends._INSTANCES, be.name, be)
+    prob = load(problem_path("biped_J1_kfree")).with_changes(
+        {"design.k_min": 0.0, "design.k_max": 5.0, "design.k": 0.5, "solver.starts": 1, "search.points": 6,
+         "search.spacing": "linear", "search.local_points": True}, name="two_basins_local")
+    found = search_solve(prob, workers=1, progress=None, backend=be)
+    held = found.search["local_points"]
+    assert [h["k"] for h in held] == pytest.approx(list(np.linspace(0.0, 5.0, 6)))
+    assert all(h["success"] for h in held)
+    k = np.array([h["k"] for h in held])  # with k held the best x is k: f = (k-1)^2 (k-4)^2 / 4 - k / 4 + 2
+    assert [h["objective"] for h in held] == pytest.approx(list((k - 1) ** 2 * (k - 4) ** 2 / 4 - k / 4 + 2), abs=1e-8)
+    assert found.cost <= min(h["objective"] for h in held) + 1e-9
+    assert found.search["certificate"]["best_local_point_objective"] == pytest.approx(
+        min(h["objective"] for h in held))
+    assert found.solution.design["k"] == pytest.approx(TwoBasinBackend.minima()[1][0], abs=1e-4)
+
+
 def test_the_certificate_is_in_summary_json(tmp_path):
     """A shipped k-free problem (the HZD J2 one, coarse) writes the profile, the certificate, the
     active constraints and profile.png."""

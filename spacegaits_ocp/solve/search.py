@@ -15,6 +15,10 @@ optimum).  With ``search.method = "profile"`` (the default for a free k) :func:`
 2. solves the joint problem (k free) on the profile mesh from the ``search.joint_starts`` best
    local minima of the profile, and carries the best joint optimum to the file's mesh
    through the driver (warm-started, refined, checked);
+   With ``search.local_points = true`` every grid k is also solved by the file's own local
+   multistart with k held (:func:`_local_points`: cold starts, warm-start cost, presolve ladder,
+   on the file's mesh, the solve that ``design.k_mode = "fixed"`` runs) and joint solves (k
+   free, on the file's mesh) start from the lowest local minima of those points too;
 3. writes a *certificate*: whether the joint optimum on the profile mesh is at or below every
    successful profile point (within :data:`CERTIFICATE_TOLERANCE` relative).  When a profile
    point is lower than every joint solve, that gait (k fixed there) is carried to the file's
@@ -106,6 +110,20 @@ def _chains(backend, problem, mesh, block, ks, starts, seed, workers, progress, 
     return up, down, local()
 
 
+def _local_points(backend, problem, block, ks, starts, seed, workers):
+    """The file's own local multistart at each grid value with ``block`` held there (the
+    initial guess of the design value set to it), on the file's mesh without refinement:
+    a list of dicts (k, objective, success, status, _result), in grid order."""
+    out = []
+    for v in ks:
+        prob = problem.with_changes({f"design.{block}": float(v)})
+        r = local_solve(prob, starts=starts, workers=workers, seed=seed, progress=None, backend=backend,
+                        bounds={block: (float(v), float(v))}, refine=False)
+        out.append({"k": float(v), "objective": float(r.nlp_result.f), "success": bool(r.nlp_result.success),
+                    "status": r.nlp_result.status, "_result": r})
+    return out
+
+
 def search_solve(problem, starts: int | None = None, workers: int | None = None, seed: int | None = None,
                  also_from=(), progress=default_progress, backend=None):
     """The design search of the module docstring; returns the driver's
@@ -132,6 +150,10 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
                            also_from=also_from, progress=None, backend=backend, refine=False)
 
     up, down, loc = _chains(backend, problem, mesh, block, ks, starts, seed, workers, progress, local)
+    held_points = _local_points(backend, problem, block, ks, starts, seed, workers) if se["local_points"] else []
+    if progress and held_points:
+        progress("  local solves with k held: " + ", ".join(
+            f"k {h['k']:.4g}: {h['objective']:.5g}" + ("" if h["success"] else " (failed)") for h in held_points))
     points = []
     for u, d in zip(up, down):
         pick = min((u, d), key=lambda p: (not p.success, p.objective))
@@ -200,14 +222,33 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
         candidates.append((source, r, file_ocp, held))
         if progress:
             progress(f"  on the file's mesh from {source}: {r.status}, objective {r.f:.6g}")
+    if held_points:
+        hJ = np.array([h["objective"] for h in held_points])
+        hok = np.array([h["success"] for h in held_points])
+        backend.ensure_solver(file_ocp, WARM)
+        for i in _local_minima(ks, hJ, hok)[: se["joint_starts"]]:
+            h = held_points[i]
+            r = file_ocp.nlp.solve(backend.warm_guess(file_ocp, h["_result"].solution), solver=WARM)
+            r.blocks = file_ocp.nlp.blocks
+            source = f"local solve k = {h['k']:.6g}"
+            joint.append({"from": source + " (file's mesh)", "objective": r.f, "success": r.success,
+                          "status": r.status, "k": float(r.w[file_ocp.nlp.blocks[block].offset]), "_res": r,
+                          "mesh": "file"})
+            candidates.append((source + ", k free", r, file_ocp, None))
+            h_res = h["_result"].nlp_result
+            h_res.blocks = h["_result"].ocp.nlp.blocks
+            candidates.append((source + " (k held)", h_res, h["_result"].ocp, h["k"]))
+            if progress:
+                progress(f"  joint from {source} on the file's mesh: {r.status}, objective {r.f:.6g} at "
+                         f"k = {joint[-1]['k']:.6g} (held: {h['objective']:.6g})")
     for c in candidates:
         backend.ensure_solver(c[2], WARM)
     ok_c = [c for c in candidates if c[1].success] or candidates
     source0, res0, ocp0, fixed_k = min(ok_c, key=lambda c: c[1].f)
     notes = []
     if fixed_k is not None:
-        notes.append(f"no joint solve reached the profile's best point (k = {fixed_k:.6g} N/m, objective "
-                     f"{best_profile['objective']:.6g} on the profile mesh): that gait is reported, with k held")
+        notes.append(f"no joint solve (k free) reached the best point with k held ({source0}, objective "
+                     f"{res0.f:.6g}): that gait is reported, with k = {fixed_k:.6g} N/m held")
     sol0 = backend.extract(ocp0, res0, info(res0))
     bounds = {block: (fixed_k, fixed_k)} if fixed_k is not None else None
     result = local_solve(problem, starts=0, workers=1, seed=seed, warm=sol0, progress=progress, backend=backend,
@@ -223,12 +264,15 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
         "best_profile_point": None if best_profile is None else {
             "k": best_profile["k"], "objective": best_profile["objective"]},
         "joint": [{k: v for k, v in j.items() if not k.startswith("_")} for j in joint],
+        "local_points": [{k: v for k, v in h.items() if not k.startswith("_")} for h in held_points],
         "certificate": {
             "holds": holds,
             "tolerance": CERTIFICATE_TOLERANCE,
             "best_joint_objective": joint_best,
             "best_profile_objective": None if best_profile is None else best_profile["objective"],
-            "reported": "profile point (k held)" if fixed_k is not None else "joint optimum",
+            "reported": f"{source0}" if fixed_k is not None else "joint optimum",
+            "best_local_point_objective": min((h["objective"] for h in held_points if h["success"]),
+                                              default=None),
             "statement": ("the best joint optimum on the profile mesh is at or below every successful profile point"
                           if holds else "a profile point is lower than every joint solve: it is reported instead"),
         },
