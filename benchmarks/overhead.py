@@ -31,9 +31,12 @@ def run_once(workdir: Path, problem: Path) -> tuple[float, float]:
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
     out = workdir / "out"
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "spacegaits_ocp", "solve", str(problem), "--starts", "1", "--no-plots",
-                    "--out", str(out)], cwd=workdir, env=env, check=False, capture_output=True)
+    run = subprocess.run([sys.executable, "-m", "spacegaits_ocp", "solve", str(problem), "--starts", "1",
+                          "--no-plots", "--out", str(out)], cwd=workdir, env=env, check=False, capture_output=True,
+                         text=True)
     wall = time.perf_counter() - t0
+    if not (out / "summary.json").is_file():
+        raise SystemExit(f"spacegaits solve {problem} wrote no summary.json (exit {run.returncode}):\n{run.stderr}")
     solver = json.loads((out / "summary.json").read_text())["solver"]
     return wall, float(solver["wall_time_s"])
 
@@ -54,7 +57,9 @@ def main(argv=None) -> int:
         problem = work / "biped_J1_kfree_local.toml"
         text = problem_path("biped_J1_kfree").read_text().replace('name = "biped_J1_kfree"',
                                                                  'name = "biped_J1_kfree_local"')
-        problem.write_text(text + '\n[search]\nmethod = "local"\n')
+        # the local search: into the file's own [search] table where it has one
+        local = '[search]\nmethod = "local"\n'
+        problem.write_text(text.replace("[search]\n", local, 1) if "\n[search]\n" in text else text + "\n" + local)
         print(f"{'run':>4s} {'total s':>8s} {'IPOPT s':>8s} {'outside IPOPT s':>16s}")
         for i in range(args.repeat):
             wall, ipopt = run_once(work, problem)
