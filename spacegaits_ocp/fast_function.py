@@ -17,7 +17,8 @@ class FastFunction:
     Parameters
     ----------
     fn : casadi.Function
-        Any Function; its inputs and outputs are treated as dense column vectors.
+        A Function with dense inputs; an output with structural zeros is densified (wrapped
+        once here), so every output comes back with all its entries, column-major.
 
     Notes
     -----
@@ -27,6 +28,10 @@ class FastFunction:
     """
 
     def __init__(self, fn: ca.Function):
+        if any(fn.nnz_out(i) != fn.numel_out(i) for i in range(fn.n_out())):
+            args = fn.sx_in() if fn.is_a("SXFunction") else fn.mx_in()
+            fn = ca.Function(fn.name() + "_dense", args, [ca.densify(o) for o in fn.call(args)],
+                             fn.name_in(), fn.name_out())
         self.fn = fn
         self._buf, self._trigger = fn.buffer()
         self._args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]

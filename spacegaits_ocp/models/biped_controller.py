@@ -19,7 +19,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
@@ -35,14 +34,6 @@ EPSILON = 0.02
 def gains(eps: float = EPSILON) -> np.ndarray:
     """(kp [1/s^2], kd [1/s]) of a critically damped output dynamics with time constant eps [s]."""
     return np.array([1.0 / eps**2, 2.0 / eps])
-
-
-def _dense_buffered(fn: ca.Function) -> FastFunction:
-    """``fn`` with dense outputs, evaluated through a buffer (a call from numpy in the
-    simulator's right-hand side)."""
-    args = fn.sx_in()
-    return FastFunction(ca.Function(fn.name() + "_dense", args, [ca.densify(o) for o in fn.call(args)],
-                                    fn.name_in(), fn.name_out()))
 
 
 @dataclass
@@ -116,7 +107,7 @@ class VirtualConstraintController:
     def __init__(self, model: BipedModel, hzd: BipedHZDModel | None, vc: VirtualConstraints, p: np.ndarray,
                  eps: float = EPSILON):
         self.model, self.hzd, self.vc, self.p = model, hzd, vc, np.asarray(p, float)
-        self._affine = _dense_buffered(build_affine_dynamics(model)) if vc.spline is not None else None
+        self._affine = FastFunction(build_affine_dynamics(model)) if vc.spline is not None else None
         self.gains = gains(eps)
         self._args = (vc.a, vc.theta_plus, vc.theta_minus, self.gains, self.p)
 
