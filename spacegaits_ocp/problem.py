@@ -93,8 +93,10 @@ SEARCH_TABLE: dict[str, Key] = {
                      "follow it (0: transcription.intervals; HZD has one quadrature)", lo=0, hi=2000),
     "local_points": Key(bool, False, doc="profile: also solve every grid k by the file's own local multistart "
                         "with k held (its cold starts, warm-start cost and presolve ladder, on the file's mesh, "
-                        "as `solve` with design.k_mode = 'fixed' does), start joint solves from their lowest "
-                        "local minima and hold the certificate against them too"),
+                        "as `solve` with design.k_mode = 'fixed' does), start a joint solve (k free) from each, "
+                        "and hold the reported optimum at or below them"),
+    "local_rounds": Key(int, 2, doc="local points: rounds of midpoints, each beside the search.joint_starts best "
+                        "points so far (held or joint from them)", lo=0, hi=10),
 }
 
 

@@ -72,11 +72,18 @@ def test_local_points_hold_k_at_each_grid_value_and_bound_the_reported_optimum(m
          "search.spacing": "linear", "search.local_points": True}, name="two_basins_local")
     found = search_solve(prob, workers=1, progress=None, backend=be)
     held = found.search["local_points"]
-    assert [h["k"] for h in held] == pytest.approx(list(np.linspace(0.0, 5.0, 6)))
-    assert all(h["success"] for h in held)
-    k = np.array([h["k"] for h in held])  # with k held the best x is k: f = (k-1)^2 (k-4)^2 / 4 - k / 4 + 2
+    k = np.array([h["k"] for h in held])
+    grid = np.linspace(0.0, 5.0, 6)
+    assert np.all(np.diff(k) > 0) and np.all(np.isin(grid, k))
+    # two rounds of midpoints beside the two best points: more points, each halfway between two solved ones
+    extra = sorted(set(k) - set(grid))
+    assert 0 < len(extra) <= 2 * 2 * prob["search"]["local_rounds"]
+    assert all(any(abs(e - 0.5 * (a + b)) < 1e-12 for a in k for b in k if a < e < b) for e in extra)
+    assert all(h["success"] and h["joint"]["success"] for h in held)
+    # with k held the best x is k: f = (k-1)^2 (k-4)^2 / 4 - k / 4 + 2
     assert [h["objective"] for h in held] == pytest.approx(list((k - 1) ** 2 * (k - 4) ** 2 / 4 - k / 4 + 2), abs=1e-8)
     assert found.cost <= min(h["objective"] for h in held) + 1e-9
+    assert found.cost <= min(h["joint"]["objective"] for h in held) + 1e-9
     assert found.search["certificate"]["best_local_point_objective"] == pytest.approx(
         min(h["objective"] for h in held))
     assert found.solution.design["k"] == pytest.approx(TwoBasinBackend.minima()[1][0], abs=1e-4)

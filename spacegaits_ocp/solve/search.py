@@ -17,8 +17,10 @@ optimum).  With ``search.method = "profile"`` (the default for a free k) :func:`
    through the driver (warm-started, refined, checked);
    With ``search.local_points = true`` every grid k is also solved by the file's own local
    multistart with k held (:func:`_local_points`: cold starts, warm-start cost, presolve ladder,
-   on the file's mesh, the solve that ``design.k_mode = "fixed"`` runs) and joint solves (k
-   free, on the file's mesh) start from the lowest local minima of those points too;
+   on the file's mesh, the solve that ``design.k_mode = "fixed"`` runs), each followed by a
+   joint solve (k free, file's mesh) from its gait; ``search.local_rounds`` rounds then add the
+   midpoints beside the ``search.joint_starts`` best of those points and solve them alike.
+   Every held point and every joint solve from one is a candidate of the reported optimum;
 3. writes a *certificate*: whether the joint optimum on the profile mesh is at or below every
    successful profile point (within :data:`CERTIFICATE_TOLERANCE` relative).  When a profile
    point is lower than every joint solve, that gait (k fixed there) is carried to the file's
@@ -52,6 +54,8 @@ from spacegaits_ocp.transcription.solution import SolverInfo
 CERTIFICATE_TOLERANCE = 1e-3
 #: Smallest positive k of a log grid whose lower bound is 0, relative to its upper end.
 LOG_FLOOR = 1e-3
+#: Local points: no midpoint is added between two solved values closer than this (relative).
+MIN_GAP = 0.02
 
 
 def profile_grid(problem) -> np.ndarray:
@@ -110,18 +114,71 @@ def _chains(backend, problem, mesh, block, ks, starts, seed, workers, progress, 
     return up, down, local()
 
 
-def _local_points(backend, problem, block, ks, starts, seed, workers):
-    """The file's own local multistart at each grid value with ``block`` held there (the
-    initial guess of the design value set to it), on the file's mesh without refinement:
-    a list of dicts (k, objective, success, status, _result), in grid order."""
+def _held_solve(backend, problem, block, v, starts, seed, workers):
+    """The file's own local multistart with ``block`` held at ``v`` (the initial guess of the
+    design value set to it), on the file's mesh without refinement: a dict (k, objective,
+    success, status, _result)."""
+    prob = problem.with_changes({f"design.{block}": float(v)})
+    r = local_solve(prob, starts=starts, workers=workers, seed=seed, progress=None, backend=backend,
+                    bounds={block: (float(v), float(v))}, refine=False)
+    return {"k": float(v), "objective": float(r.nlp_result.f), "success": bool(r.nlp_result.success),
+            "status": r.nlp_result.status, "_result": r}
+
+
+def _midpoints(solved: list[float], at: float, spacing: str) -> list[float]:
+    """The midpoints (geometric on a log grid where both ends are positive, else arithmetic)
+    between ``at`` and its neighbours in the ascending list ``solved``, where the gap is wider
+    than :data:`MIN_GAP` relative."""
+    i = solved.index(at)
     out = []
-    for v in ks:
-        prob = problem.with_changes({f"design.{block}": float(v)})
-        r = local_solve(prob, starts=starts, workers=workers, seed=seed, progress=None, backend=backend,
-                        bounds={block: (float(v), float(v))}, refine=False)
-        out.append({"k": float(v), "objective": float(r.nlp_result.f), "success": bool(r.nlp_result.success),
-                    "status": r.nlp_result.status, "_result": r})
+    for j in (i - 1, i + 1):
+        if not 0 <= j < len(solved):
+            continue
+        a, b = sorted((solved[i], solved[j]))
+        if b - a <= MIN_GAP * b:
+            continue
+        out.append(float(np.sqrt(a * b)) if spacing == "log" and a > 0.0 else 0.5 * (a + b))
     return out
+
+
+def _local_points(backend, problem, block, ks, starts, seed, workers, file_ocp, progress):
+    """Step 5 of the module docstring: held-k local solves at the grid and ``search.local_rounds``
+    rounds of midpoints around the best of them, each followed by a joint solve (k free, file's
+    mesh) from its gait.  Returns the held points in ascending k, each with ``joint`` (the joint
+    solve's objective, k and success) and ``_joint`` (its NLPResult)."""
+    se = problem["search"]
+    backend.ensure_solver(file_ocp, WARM)
+    held: dict[float, dict] = {}
+
+    def solve_at(values, label):
+        for v in values:
+            if float(v) in held:
+                continue
+            h = _held_solve(backend, problem, block, v, starts, seed, workers)
+            r = file_ocp.nlp.solve(backend.warm_guess(file_ocp, h["_result"].solution), solver=WARM)
+            r.blocks = file_ocp.nlp.blocks
+            h["joint"] = {"objective": float(r.f), "k": float(r.w[file_ocp.nlp.blocks[block].offset]),
+                          "success": bool(r.success), "status": r.status}
+            h["_joint"] = r
+            held[float(v)] = h
+            if progress:
+                progress(f"  {label} k {v:.6g} held: {h['status']}, objective {h['objective']:.6g}; "
+                         f"joint from it: {r.status}, objective {r.f:.6g} at k = {h['joint']['k']:.6g}")
+
+    def best_of(h):
+        vals = [h["objective"]] if h["success"] else []
+        vals += [h["joint"]["objective"]] if h["joint"]["success"] else []
+        return min(vals, default=np.inf)
+
+    solve_at(ks, "local solve,")
+    for rnd in range(se["local_rounds"]):
+        solved = sorted(held)
+        best = sorted((k for k in solved if np.isfinite(best_of(held[k]))), key=lambda k: best_of(held[k]))
+        new = sorted({m for k in best[: se["joint_starts"]] for m in _midpoints(solved, k, se["spacing"])})
+        if not new:
+            break
+        solve_at(new, f"round {rnd + 1},")
+    return [held[k] for k in sorted(held)]
 
 
 def search_solve(problem, starts: int | None = None, workers: int | None = None, seed: int | None = None,
@@ -150,10 +207,8 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
                            also_from=also_from, progress=None, backend=backend, refine=False)
 
     up, down, loc = _chains(backend, problem, mesh, block, ks, starts, seed, workers, progress, local)
-    held_points = _local_points(backend, problem, block, ks, starts, seed, workers) if se["local_points"] else []
-    if progress and held_points:
-        progress("  local solves with k held: " + ", ".join(
-            f"k {h['k']:.4g}: {h['objective']:.5g}" + ("" if h["success"] else " (failed)") for h in held_points))
+    held_points = (_local_points(backend, problem, block, ks, starts, seed, workers, loc.ocp, progress)
+                   if se["local_points"] else [])
     points = []
     for u, d in zip(up, down):
         pick = min((u, d), key=lambda p: (not p.success, p.objective))
@@ -222,25 +277,13 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
         candidates.append((source, r, file_ocp, held))
         if progress:
             progress(f"  on the file's mesh from {source}: {r.status}, objective {r.f:.6g}")
-    if held_points:
-        hJ = np.array([h["objective"] for h in held_points])
-        hok = np.array([h["success"] for h in held_points])
-        backend.ensure_solver(file_ocp, WARM)
-        for i in _local_minima(ks, hJ, hok)[: se["joint_starts"]]:
-            h = held_points[i]
-            r = file_ocp.nlp.solve(backend.warm_guess(file_ocp, h["_result"].solution), solver=WARM)
-            r.blocks = file_ocp.nlp.blocks
-            source = f"local solve k = {h['k']:.6g}"
-            joint.append({"from": source + " (file's mesh)", "objective": r.f, "success": r.success,
-                          "status": r.status, "k": float(r.w[file_ocp.nlp.blocks[block].offset]), "_res": r,
-                          "mesh": "file"})
-            candidates.append((source + ", k free", r, file_ocp, None))
-            h_res = h["_result"].nlp_result
-            h_res.blocks = h["_result"].ocp.nlp.blocks
-            candidates.append((source + " (k held)", h_res, h["_result"].ocp, h["k"]))
-            if progress:
-                progress(f"  joint from {source} on the file's mesh: {r.status}, objective {r.f:.6g} at "
-                         f"k = {joint[-1]['k']:.6g} (held: {h['objective']:.6g})")
+    for h in held_points:
+        source = f"local solve k = {h['k']:.6g}"
+        joint.append({"from": source + " (file's mesh)", "mesh": "file", **h["joint"], "_res": h["_joint"]})
+        candidates.append((source + ", k free", h["_joint"], file_ocp, None))
+        h_res = h["_result"].nlp_result
+        h_res.blocks = h["_result"].ocp.nlp.blocks
+        candidates.append((source + " (k held)", h_res, h["_result"].ocp, h["k"]))
     for c in candidates:
         backend.ensure_solver(c[2], WARM)
     ok_c = [c for c in candidates if c[1].success] or candidates
