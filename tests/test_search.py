@@ -89,6 +89,25 @@ def test_local_points_hold_k_at_each_grid_value_and_bound_the_reported_optimum(m
     assert found.solution.design["k"] == pytest.approx(TwoBasinBackend.minima()[1][0], abs=1e-4)
 
 
+def test_final_candidates_refine_one_gait_per_basin(monkeypatch):
+    """``search.final_candidates = 2``: the two lowest candidates of distinct k (one per basin)
+    are each refined and checked, and the lower of the two is reported."""
+    from spacegaits_ocp.solve import backends
+    from spacegaits_ocp.solve.search import search_solve
+
+    be = TwoBasinBackend()
+    monkeypatch.setitem(backends._INSTANCES, be.name, be)
+    prob = load(problem_path("biped_J1_kfree")).with_changes(
+        {"design.k_min": 0.0, "design.k_max": 5.0, "design.k": 0.5, "solver.starts": 1, "search.points": 11,
+         "search.spacing": "linear", "search.final_candidates": 2}, name="two_basins_finals")
+    found = search_solve(prob, workers=1, progress=None, backend=be)
+    finals = found.search["final_candidates"]
+    assert len(finals) == 2 and all(f["success"] for f in finals)
+    (k_worse, f_worse), (k_star, f_star) = TwoBasinBackend.minima()
+    assert sorted(f["k"] for f in finals) == pytest.approx(sorted((k_worse, k_star)), abs=1e-4)
+    assert found.cost == pytest.approx(min(f["objective"] for f in finals)) == pytest.approx(f_star, abs=1e-8)
+
+
 def test_the_certificate_is_in_summary_json(tmp_path):
     """A shipped k-free problem (the HZD J2 one, coarse) writes the profile, the certificate, the
     active constraints and profile.png."""

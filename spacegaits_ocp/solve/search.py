@@ -21,6 +21,8 @@ optimum).  With ``search.method = "profile"`` (the default for a free k) :func:`
    joint solve (k free, file's mesh) from its gait; ``search.local_rounds`` rounds then add the
    midpoints beside the ``search.joint_starts`` best of those points and solve them alike.
    Every held point and every joint solve from one is a candidate of the reported optimum;
+   the lowest candidate on the file's mesh is refined and checked by the driver (the
+   ``search.final_candidates`` lowest of distinct k, each refined, the lowest that passes reported);
 3. writes a *certificate*: whether the joint optimum on the profile mesh is at or below every
    successful profile point (within :data:`CERTIFICATE_TOLERANCE` relative).  When a profile
    point is lower than every joint solve, that gait (k fixed there) is carried to the file's
@@ -286,16 +288,30 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
         candidates.append((source + " (k held)", h_res, h["_result"].ocp, h["k"]))
     for c in candidates:
         backend.ensure_solver(c[2], WARM)
-    ok_c = [c for c in candidates if c[1].success] or candidates
-    source0, res0, ocp0, fixed_k = min(ok_c, key=lambda c: c[1].f)
+    ok_c = sorted([c for c in candidates if c[1].success] or candidates, key=lambda c: c[1].f)
+    # The lowest candidates of distinct k, each refined and checked by the driver: a candidate
+    # whose checks fail on the file's mesh gets a finer one, which can lower its cost below a
+    # candidate that passes there.
+    chosen = []
+    for c in ok_c:
+        k_c = float(c[1].w[c[1].blocks[block].offset])
+        if all(abs(k_c - k_o) > MIN_GAP * max(abs(k_c), abs(k_o)) for k_o, _ in chosen):
+            chosen.append((k_c, c))
+        if len(chosen) == se["final_candidates"]:
+            break
+    finals = []
+    for _, (source_c, res_c, ocp_c, fixed_c) in chosen:
+        if progress and len(chosen) > 1:
+            progress(f"  refining the candidate from {source_c} (objective {res_c.f:.6g} on the file's mesh)")
+        sol_c = backend.extract(ocp_c, res_c, info(res_c))
+        r = local_solve(problem, starts=0, workers=1, seed=seed, warm=sol_c, progress=progress, backend=backend,
+                        bounds={block: (fixed_c, fixed_c)} if fixed_c is not None else None)
+        finals.append((source_c, res_c, fixed_c, r))
+    source0, res0, fixed_k, result = min(finals, key=lambda f: (not f[3].success, f[3].nlp_result.f))
     notes = []
     if fixed_k is not None:
         notes.append(f"no joint solve (k free) reached the best point with k held ({source0}, objective "
                      f"{res0.f:.6g}): that gait is reported, with k = {fixed_k:.6g} N/m held")
-    sol0 = backend.extract(ocp0, res0, info(res0))
-    bounds = {block: (fixed_k, fixed_k)} if fixed_k is not None else None
-    result = local_solve(problem, starts=0, workers=1, seed=seed, warm=sol0, progress=progress, backend=backend,
-                         bounds=bounds)
     joint_best = best_joint["objective"] if best_joint is not None else None
     result.search = {
         "method": "profile",
@@ -328,6 +344,9 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
                        "local": int(loc.solution.solver.iterations)},
         "reported_from": source0,
         "final_objective": float(result.nlp_result.f),
+        "final_candidates": [{"from": src, "file_mesh_objective": float(rc.f), "objective": float(r.nlp_result.f),
+                              "k": float(r.solution.design["k"]), "mesh": r.solution.mesh_size,
+                              "success": bool(r.success)} for src, rc, _, r in finals],
         "final_mesh": result.solution.mesh_size,
     }
     result.notes += notes
