@@ -104,7 +104,10 @@ def test_final_candidates_refine_one_gait_per_basin(monkeypatch):
     finals = found.search["final_candidates"]
     assert len(finals) == 2 and all(f["success"] for f in finals)
     (k_worse, f_worse), (k_star, f_star) = TwoBasinBackend.minima()
-    assert sorted(f["k"] for f in finals) == pytest.approx(sorted((k_worse, k_star)), abs=1e-4)
+    by_k = sorted((f["k"], f["objective"]) for f in finals)
+    expected = sorted([(k_worse, f_worse), (k_star, f_star)])
+    assert [k for k, _ in by_k] == pytest.approx([k for k, _ in expected], abs=1e-4)
+    assert [f for _, f in by_k] == pytest.approx([f for _, f in expected], abs=1e-8)
     assert found.cost == pytest.approx(min(f["objective"] for f in finals)) == pytest.approx(f_star, abs=1e-8)
 
 
@@ -165,3 +168,17 @@ def test_the_search_of_every_shipped_kfree_problem(name):
     assert result.success, result.reason
     assert_no_regression(name, result.cost)
     assert result.search["certificate"]["holds"]
+
+
+def test_held_bounds_reach_the_multistart_workers():
+    """A local solve with k held (the search's held points): the multistart's worker processes
+    hold k too, so two workers give the one-process result, and k stays at the held value."""
+    prob = load(problem_path("biped_J1_kfree")).with_changes(
+        {"search.method": "local", "solver.starts": 2, "transcription.intervals": 8, "transcription.presolve": 0,
+         "transcription.degree": 3, "design.k": 3000.0})
+    held = {"k": (3000.0, 3000.0)}
+    one = local_solve(prob, workers=1, progress=None, bounds=held, refine=False)
+    two = local_solve(prob, workers=2, progress=None, bounds=held, refine=False)
+    for r in (one, two):
+        assert r.solution.design["k"] == pytest.approx(3000.0, rel=1e-9)
+        assert [s["objective"] for s in r.starts] == pytest.approx([s["objective"] for s in one.starts], rel=1e-9)

@@ -104,10 +104,12 @@ def best_index(results: list[NLPResult]) -> int:
 _WORKER: dict = {}
 
 
-def _worker_init(backend: str, problem, mesh, cost, names) -> None:
+def _worker_init(backend: str, problem, mesh, cost, names, bounds=None) -> None:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     be = backend_named(backend)
     ocp = be.build(problem, mesh, cost)
+    for block, (lo, hi) in (bounds or {}).items():
+        ocp.nlp.set_bounds(block, lo, hi)
     for name in sorted(names):
         be.ensure_solver(ocp, name)
     _WORKER["ocp"] = ocp
@@ -138,12 +140,15 @@ def guesses(backend, ocp, starts: int, seed: int, warm=None, also_from=()) -> li
 
 
 def multistart(backend, problem, mesh, starts: int, workers: int, seed: int, warm=None, cost=None,
-               also_from=(), progress=None, ocp=None) -> Multistart:
+               also_from=(), progress=None, ocp=None, bounds: dict | None = None) -> Multistart:
     """Solve one mesh from several guesses (in ``workers`` processes when > 1); ``ocp`` reuses
-    an NLP the caller built for the same problem, mesh and cost."""
+    an NLP the caller built for the same problem, mesh and cost, ``bounds`` ({block: (lower,
+    upper)}) are the bounds the caller set on it, which the worker processes' NLPs get too."""
     build = 0.0
     if ocp is None:
         ocp, build = timed_build(backend, problem, mesh, cost)
+        for block, (lo, hi) in (bounds or {}).items():
+            ocp.nlp.set_bounds(block, lo, hi)
     jobs = guesses(backend, ocp, starts, seed, warm, list(also_from))
     names = {name for _, name in jobs}
     for name in sorted(names):
@@ -158,7 +163,7 @@ def multistart(backend, problem, mesh, starts: int, workers: int, seed: int, war
 
     if workers > 1 and len(jobs) > 1:
         with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), initializer=_worker_init,
-                                 initargs=(backend.name, problem, mesh, cost, names)) as pool:
+                                 initargs=(backend.name, problem, mesh, cost, names, bounds)) as pool:
             for res in pool.map(_worker_solve, jobs):
                 report(res)
     else:
@@ -248,7 +253,7 @@ def local_solve(problem, starts: int | None = None, workers: int | None = None, 
         levels = (ladder if warm_sol is None else []) + [file_mesh]
         ocp = build(levels[0], cost)
         ms = multistart(backend, problem, levels[0], n_starts, workers, seed, warm=warm_sol, cost=cost,
-                        also_from=also_from, progress=progress, ocp=ocp)
+                        also_from=also_from, progress=progress, ocp=ocp, bounds=bounds)
         tally.build += ms.build_time
         for r in ms.results:
             tally.add(r)
