@@ -95,7 +95,7 @@ SEARCH_TABLE: dict[str, Key] = {
                         "with k held (its cold starts, warm-start cost and presolve ladder, on the file's mesh, "
                         "as `solve` with design.k_mode = 'fixed' does), start a joint solve (k free) from each, "
                         "and hold the reported optimum at or below them"),
-    "final_candidates": Key(int, 1, doc="profile: the lowest candidates on the file's mesh (of distinct k) that are "
+    "final_candidates": Key(int, 1, doc="profile: the lowest candidates on the file's mesh (k more than 25 % apart) that are "
                             "each refined and checked; the lowest that passes is reported", lo=1, hi=20),
     "local_rounds": Key(int, 2, doc="local points: rounds of midpoints, each beside the search.joint_starts best "
                         "points so far (held or joint from them)", lo=0, hi=10),

@@ -58,6 +58,9 @@ CERTIFICATE_TOLERANCE = 1e-3
 LOG_FLOOR = 1e-3
 #: Local points: no midpoint is added between two solved values closer than this (relative).
 MIN_GAP = 0.02
+#: Final candidates (search.final_candidates) differ in k by more than this (relative): joint
+#: solves from many held points end in one basin, and refining its copies would add nothing.
+FINAL_GAP = 0.25
 
 
 def profile_grid(problem) -> np.ndarray:
@@ -295,7 +298,7 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
     chosen = []
     for c in ok_c:
         k_c = float(c[1].w[c[1].blocks[block].offset])
-        if all(abs(k_c - k_o) > MIN_GAP * max(abs(k_c), abs(k_o)) for k_o, _ in chosen):
+        if all(abs(k_c - k_o) > FINAL_GAP * max(abs(k_c), abs(k_o)) for k_o, _ in chosen):
             chosen.append((k_c, c))
         if len(chosen) == se["final_candidates"]:
             break
