@@ -1,23 +1,35 @@
 """Independent re-integration of a collocated phase with the same controls.
 
 The inputs are constant on each mesh interval, exactly as the transcription
-defines them; scipy's ``solve_ivp`` (DOP853, tight tolerances) integrates
-interval by interval, restarting at each control jump, and its dense output
-samples the physical trajectory between the collocation points.
+defines them; SUNDIALS' CVODES (through CasADi, variable order and step, tight
+tolerances) integrates interval by interval, restarting at each control jump, on
+the interval's normalised time tau = (t - t_k) / h_k in [0, 1], and returns the
+state at the collocation points and at evenly spaced dense samples of each interval.
+No collocation equation enters: the integrator sees only ``ode(x, u, p)``.
+
+Notation
+--------
+x (nx,), u (nu,), p (np,)   state, interval input and parameters of ``ode(x, u, p) -> xdot``
+h                           interval length [s]; dx/dtau = h ode(x, u, p)
+tau grid                    0, the interval's collocation points and the dense samples, ascending
 """
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from spacegaits_ocp.fast_function import FastFunction
-
-RTOL = 1e-11
-ATOL = 1e-11
+#: Relative and absolute tolerances of the re-integration.
+RTOL = 1e-13
+ATOL = 1e-13
+#: Tolerances of :func:`integrate_passive` (energy drift checks).
+PASSIVE_TOL = 1e-13
+#: Integrators kept (one per ODE Function and tau grid; an LRU cache).
+CACHE_SIZE = 32
+_CACHE: OrderedDict = OrderedDict()
 
 
 @dataclass
@@ -48,21 +60,35 @@ class Reintegration:
     interval_dense: np.ndarray
 
 
-def _evaluator(ode):
-    """``ode(x, u, p) -> xdot`` as numpy: a CasADi Function through a buffer
-    (:class:`~spacegaits_ocp.fast_function.FastFunction`, the same arithmetic at a twentieth of
-    a plain call's overhead), any other callable as it is."""
-    if not isinstance(ode, ca.Function):
-        return ode
-    fast = FastFunction(ode)
-    return lambda x, u, p: fast.call_nocopy(x, u, p)[0].copy()
+def _integrator(ode: ca.Function, grid: tuple[float, ...], tol: float) -> ca.Function:
+    """CVODES ``F(x0, p = [u; p; h]) -> xf (nx, len(grid))`` of dx/dtau = h ode(x, u, p) on
+    ``grid`` (ascending, from 0), cached by (ode, grid, tol)."""
+    key = (id(ode), grid, tol)
+    hit = _CACHE.get(key)
+    if hit is not None and hit[0] is ode:
+        _CACHE.move_to_end(key)
+        return hit[1]
+    x = ca.MX.sym("x", ode.sparsity_in(0))
+    u = ca.MX.sym("u", ode.sparsity_in(1))
+    p = ca.MX.sym("p", ode.sparsity_in(2))
+    h = ca.MX.sym("h")
+    dae = {"x": x, "p": ca.vertcat(u, p, h), "ode": h * ode(x, u, p)}
+    F = ca.integrator(f"reintegrate_{ode.name()}", "cvodes", dae, 0.0, list(grid),
+                      {"abstol": tol, "reltol": tol, "max_num_steps": 1_000_000,
+                       # Adams with fixed-point iteration: non-stiff, and no Jacobian of ode
+                       # (a compiled ode may carry no derivatives)
+                       "linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"})
+    _CACHE[key] = (ode, F)  # the Function is kept alive with its integrator, so its id stays unique
+    if len(_CACHE) > CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return F
 
 
-def _rhs(ode, u: np.ndarray, p: np.ndarray):
-    def f(_t, x):
-        return np.asarray(ode(x, u, p)).ravel()
-
-    return f
+def _grid(*parts: np.ndarray) -> tuple[np.ndarray, tuple[float, ...]]:
+    """The ascending union of the parts' tau values and 0 (rounded to 1e-12), as an array and
+    as the tuple that keys the integrator cache."""
+    allv = np.unique(np.round(np.concatenate([np.zeros(1), *parts]), 12))
+    return allv, tuple(float(v) for v in allv)
 
 
 def reintegrate(ode: ca.Function, mesh_times: np.ndarray, X: np.ndarray, Xc_times: np.ndarray,
@@ -89,44 +115,60 @@ def reintegrate(ode: ca.Function, mesh_times: np.ndarray, X: np.ndarray, Xc_time
     N = U.shape[1]
     nx = X.shape[0]
     d = Xc.shape[1] // N
+    p = np.asarray(p, float).ravel()
+    h = np.diff(mesh_times)
+    tau_dense = np.linspace(0.0, 1.0, dense_points)
     mesh_states = np.empty((nx, N + 1))
     mesh_states[:, 0] = X[:, 0]
-    local = np.empty(N)
     glob = 0.0
-    t_dense, x_dense, u_dense, k_dense = [], [], [], []
+    x_dense = []
+    # the collocation points' tau of each interval (the same for every interval of a
+    # scheme; intervals whose tau differ get their own integrator)
+    tau_c = (Xc_times.reshape(N, d) - mesh_times[:-1, None]) / h[:, None]
+    local_x1 = np.empty((nx, N))
     x = X[:, 0].copy()
-    ode = _evaluator(ode)
+    groups: dict[tuple, list[int]] = {}
     for k in range(N):
-        t0, t1 = mesh_times[k], mesh_times[k + 1]
-        f = _rhs(ode, U[:, k], p)
-        sol = solve_ivp(f, (t0, t1), x, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True)
-        x = sol.y[:, -1]
+        groups.setdefault(tuple(np.round(tau_c[k], 12)), []).append(k)
+    plans = {}
+    for key in groups:
+        allv, grid = _grid(np.array(key), tau_dense, np.ones(1))
+        idx_c = np.searchsorted(allv, np.round(np.array(key), 12))
+        idx_d = np.searchsorted(allv, np.round(tau_dense, 12))
+        plans[key] = (_integrator(ode, grid, RTOL), idx_c, idx_d, len(grid) - 1)
+    # interval-local integrations, all at once: from X[:, k] over interval k
+    for key, ks in groups.items():
+        F, _, _, last = plans[key]
+        P = np.vstack([U[:, ks], np.tile(p[:, None], len(ks)), h[ks][None, :]])
+        xf = np.asarray(F.map(len(ks))(x0=X[:, ks], p=P)["xf"])
+        local_x1[:, ks] = xf.reshape(nx, last + 1, len(ks), order="F")[:, last, :]
+    local = np.max(np.abs(local_x1 - X[:, 1:]), axis=0)
+    # the whole phase from x(0), interval after interval
+    for k in range(N):
+        F, idx_c, idx_d, last = plans[tuple(np.round(tau_c[k], 12))]
+        xs = np.asarray(F(x0=x, p=np.r_[U[:, k], p, h[k]])["xf"])
+        x = xs[:, last]
         mesh_states[:, k + 1] = x
-        tc = Xc_times[k * d : (k + 1) * d]
-        glob = max(glob, float(np.max(np.abs(sol.sol(tc) - Xc[:, k * d : (k + 1) * d]))))
-        glob = max(glob, float(np.max(np.abs(x - X[:, k + 1]))))
-        loc = solve_ivp(f, (t0, t1), X[:, k], method="DOP853", rtol=RTOL, atol=ATOL)
-        local[k] = float(np.max(np.abs(loc.y[:, -1] - X[:, k + 1])))
-        td = np.linspace(t0, t1, dense_points)
-        t_dense.append(td)
-        x_dense.append(sol.sol(td))
-        u_dense.append(np.tile(U[:, k : k + 1], dense_points))
-        k_dense.append(np.full(dense_points, k))
+        glob = max(glob, float(np.max(np.abs(xs[:, idx_c] - Xc[:, k * d:(k + 1) * d]))),
+                   float(np.max(np.abs(x - X[:, k + 1]))))
+        x_dense.append(xs[:, idx_d])
+    t_dense = (mesh_times[:-1, None] + h[:, None] * tau_dense[None, :]).ravel()
     return Reintegration(
         mesh_states=mesh_states,
         local_error=local,
         global_error=glob,
-        t_dense=np.concatenate(t_dense),
+        t_dense=t_dense,
         x_dense=np.hstack(x_dense),
-        u_dense=np.hstack(u_dense),
-        interval_dense=np.concatenate(k_dense),
+        u_dense=np.repeat(U, dense_points, axis=1),
+        interval_dense=np.repeat(np.arange(N), dense_points),
     )
 
 
 def integrate_passive(ode: ca.Function, x0: np.ndarray, duration: float, nu: int, p: np.ndarray,
                       samples: int = 200) -> tuple[np.ndarray, np.ndarray]:
-    """Integrate with u = 0 from x0 for ``duration`` [s]; returns (t (n,), x (nx, n))."""
-    f = _rhs(_evaluator(ode), np.zeros(nu), p)
-    t = np.linspace(0.0, duration, samples)
-    sol = solve_ivp(f, (0.0, duration), x0, method="DOP853", rtol=1e-12, atol=1e-12, t_eval=t)
-    return sol.t, sol.y
+    """Integrate ``ode(x, u, p)`` with u = 0 from x0 for ``duration`` [s] (tolerances
+    :data:`PASSIVE_TOL`); returns (t (samples,), x (nx, samples))."""
+    tau = np.linspace(0.0, 1.0, samples)
+    F = _integrator(ode, tuple(float(v) for v in tau), PASSIVE_TOL)
+    xs = np.asarray(F(x0=np.asarray(x0, float), p=np.r_[np.zeros(nu), np.asarray(p, float).ravel(), duration])["xf"])
+    return duration * tau, xs

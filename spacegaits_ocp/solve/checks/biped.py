@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from spacegaits_ocp.fast_function import FastFunction
 from spacegaits_ocp.simulate.reintegrate import integrate_passive, reintegrate
 from spacegaits_ocp.solve.result import Check, CheckReport
 from spacegaits_ocp.transcription.solution import Solution
@@ -113,13 +112,10 @@ def impulse_checks(sol: Solution) -> dict[str, Check]:
 def passive_energy_check(sol: Solution, tolerance: float, ode=None) -> Check:
     """Drift of T + V over a passive (u = 0) stance from the gait's initial state, for any k.
 
-    ``ode``: the stance ODE Function to integrate (default the model's; e.g. its compiled copy),
-    evaluated through a buffer (:class:`~spacegaits_ocp.fast_function.FastFunction`).
+    ``ode``: the stance ODE Function to integrate (default the model's; e.g. its compiled copy).
     """
     stance, p = sol.model.stance, sol.p
-    fast = FastFunction(ode if ode is not None else stance.ode)
-    _, xs = integrate_passive(lambda x, u, pp: fast.call_nocopy(x, u, pp)[0].copy(), sol.X[:, 0], sol.step_time,
-                              stance.nu, p)
+    _, xs = integrate_passive(ode if ode is not None else stance.ode, sol.X[:, 0], sol.step_time, stance.nu, p)
     n = xs.shape[1]
     E = sum(np.array(e).ravel() for e in stance.energy.map(n)(xs, np.tile(p[:, None], n)))
     scale = max(abs(E[0]), float(np.max(np.abs(E))), 1e-12)
