@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from spacegaits_ocp.errors import InputError
@@ -40,23 +41,33 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(commands: list[str] | None = None) -> argparse.ArgumentParser:
+    """The parser with the sub-commands ``commands`` (default every one of
+    :data:`COMMAND_MODULES`); each sub-command's module is imported when it is registered."""
     parser = _Parser(prog="spacegaits", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for name in COMMAND_MODULES:
+    for name in COMMAND_MODULES if commands is None else commands:
         importlib.import_module(f"spacegaits_ocp.commands.{name}").register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    # a named sub-command needs only its own module (and what it imports); anything else
+    # (--help, no command, an unknown one) gets the whole parser and its message
+    parser = build_parser([argv[0]] if argv and argv[0] in COMMAND_MODULES else None)
     args = parser.parse_args(argv)
     try:
         return int(args.run(args))
     except InputError as err:
         sys.stderr.write(f"spacegaits {args.command}: error: {err.message()}\n")
         return InputError.exit_code
+    except BrokenPipeError:
+        # the reader of stdout (e.g. `| head`) has gone: stop quietly, and let the interpreter's
+        # final flush write to /dev/null instead of raising again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

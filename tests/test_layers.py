@@ -4,9 +4,12 @@ transcription | terrain -> models -> leaves (problem schema, shipped files, erro
 
 from __future__ import annotations
 
+import importlib
 from pathlib import Path
 
 from importlinter.cli import lint_imports
+
+from spacegaits_ocp.solve.backends import BACKENDS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -17,3 +20,9 @@ def test_import_contracts_hold(capsys, monkeypatch):
     out = capsys.readouterr().out
     assert code == 0, out[-4000:]
     assert "1 kept, 0 broken" in out
+
+
+def test_every_registered_back_end_imports_under_its_name():
+    """The lazy registry: each entry's module has the class, and the class carries the name."""
+    for entry in BACKENDS.values():
+        assert getattr(importlib.import_module(entry.module), entry.cls).name == entry.name
