@@ -312,20 +312,14 @@ def test_compile_never_gives_the_same_optimum():
 
 
 def test_buffered_checks_equal_the_reference_implementations():
-    """The HZD checks' buffered closed loop and the passive-energy check with the compiled stance
-    ODE give the values of :class:`ClosedLoop` and of the check with the SX ODE (same
+    """The HZD checks' buffered closed loop gives the steps of :class:`ClosedLoop` (same
     integrations)."""
     from spacegaits_ocp.models.biped_controller import VirtualConstraints
     from spacegaits_ocp.simulate.biped_closed_loop import ClosedLoop
-    from spacegaits_ocp.solve.checks.biped import passive_energy_check
     from spacegaits_ocp.solve.checks.hzd import FastClosedLoop
 
     rep = solved_hzd("biped_hzd_J1_kfree")
     sol = rep.solution
-    ref = passive_energy_check(sol, 1e-7)
-    fast = passive_energy_check(sol, 1e-7, ode=sol.check_fns.ode)
-    assert (fast.name, fast.tolerance, fast.unit) == (ref.name, ref.tolerance, ref.unit)
-    assert fast.value == pytest.approx(ref.value, rel=1e-9, abs=1e-15)
     vc = VirtualConstraints(a=sol.a, theta_plus=sol.theta_plus, theta_minus=sol.theta_minus, source="hzd")
     steps = [cls(sol.model, sol.hzd, vc, sol.p, sol.step_length).step(sol.X[:, 0], 1.5 * sol.step_time, 120)
              for cls in (ClosedLoop, FastClosedLoop)]

@@ -57,8 +57,6 @@ class CheckFunctions:
     ----------
     surface, zero_dynamics, closed_loop : casadi.Function
         :class:`BipedHZDModel`'s.
-    ode : casadi.Function
-        The stance ``ode`` (passive-energy check).
     integrand : casadi.Function
         :func:`~spacegaits_ocp.transcription.costs.energy_integrand` of the stance (the costs' dense check).
     compiled : bool
@@ -67,7 +65,6 @@ class CheckFunctions:
     surface: object
     zero_dynamics: object
     closed_loop: object
-    ode: object
     integrand: object
     compiled: bool
 
@@ -82,7 +79,7 @@ def check_functions(model: BipedModel, hzd: BipedHZDModel, compile: bool = True)
     if hit is not None and hit[0] is model and hit[1] is hzd:
         return hit[2]
     fns = {"surface": hzd.surface, "zero_dynamics": hzd.zero_dynamics, "closed_loop": hzd.closed_loop,
-           "ode": model.stance.ode, "integrand": energy_integrand(model.stance)}
+           "integrand": energy_integrand(model.stance)}
     compiled = False
     if compile:
         built = {name: compiled_kernel(f, derivatives=False) for name, f in fns.items()}

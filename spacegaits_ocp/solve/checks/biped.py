@@ -109,13 +109,11 @@ def impulse_checks(sol: Solution) -> dict[str, Check]:
     }
 
 
-def passive_energy_check(sol: Solution, tolerance: float, ode=None) -> Check:
-    """Drift of T + V over a passive (u = 0) stance from the gait's initial state, for any k.
-
-    ``ode``: the stance ODE Function to integrate (default the model's; e.g. its compiled copy).
-    """
+def passive_energy_check(sol: Solution, tolerance: float) -> Check:
+    """Drift of T + V over a passive (u = 0) stance from the gait's initial state, for any k
+    (the model's stance ODE integrated by :func:`~spacegaits_ocp.simulate.reintegrate.integrate_passive`)."""
     stance, p = sol.model.stance, sol.p
-    _, xs = integrate_passive(ode if ode is not None else stance.ode, sol.X[:, 0], sol.step_time, stance.nu, p)
+    _, xs = integrate_passive(stance.ode, sol.X[:, 0], sol.step_time, stance.nu, p)
     n = xs.shape[1]
     E = sum(np.array(e).ravel() for e in stance.energy.map(n)(xs, np.tile(p[:, None], n)))
     scale = max(abs(E[0]), float(np.max(np.abs(E))), 1e-12)

@@ -138,7 +138,7 @@ def check_hzd_solution(sol: HZDSolution, problem: Problem) -> CheckReport:
     margin = problem["transcription"]["stability_margin"]
     checks["delta_zero_sq"] = Check("delta_zero_sq", sol.delta_zero_sq, 1.0 - margin + 1e-6,
                                     "delta_zero^2 (orbit exponentially stable for 0 < delta_zero^2 < 1)")
-    checks["passive_energy"] = passive_energy_check(sol, tol["energy_tolerance"], ode=fns.ode)
+    checks["passive_energy"] = passive_energy_check(sol, tol["energy_tolerance"])
     return CheckReport(checks=checks)
 
 
