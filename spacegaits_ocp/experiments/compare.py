@@ -45,8 +45,6 @@ SEED_FINDINGS = {
     "J1_free_total_actuation_J1": 148.2,
 }
 ORDER = [("J1", "zero"), ("J1", "free"), ("J3", "zero"), ("J3", "free"), ("J2", "zero"), ("J2", "free")]
-#: Multistart of the cases: k-free problems are far more multimodal.
-CASE_STARTS = {"zero": 2, "free": 6}
 
 
 @dataclass
@@ -140,7 +138,7 @@ def run_comparison(base: Problem, out_dir: Path, costs=("J1", "J2", "J3"), stiff
         if stiff == "free" and searches(prob):
             # the design search; the finished optima start further joint solves
             warm, also = None, ([warm] if warm is not None else []) + also
-        report = solve(prob, starts=starts or CASE_STARTS[stiff], workers=workers, seed=seed, warm=warm,
+        report = solve(prob, starts=starts, workers=workers, seed=seed, warm=warm,
                        also_from=also, progress=progress)
         case_dir = out_dir / f"{cost}_{'k0' if stiff == 'zero' else 'kfree'}"
         summary = write_result(report, case_dir, plots=plots)

@@ -7,7 +7,7 @@ Run::
 For each cost J1, J2, J3 and k = 0 / k free it
 
 1. reads the free-collocation optimum ``RESULTS/<cost>_<k0|kfree>/`` (written by
-   ``spacegaits compare problems/biped_J1_kfree.toml --out results/biped``),
+   ``spacegaits compare problems/biped_J3_kfree.toml --out results/biped``),
 2. solves the shipped ``biped_hzd_<cost>_<k0|kfree>`` into ``RESULTS/hzd_<cost>_<k>/``
    (summary.json, trajectory.csv, the default two figures),
 3. simulates both in closed loop (:mod:`spacegaits_ocp.simulate.biped_closed_loop`; the
