@@ -97,6 +97,25 @@ def test_hzd_orbit_zeta_map_is_the_analytic_one(hzd_result):
     assert (z2 - z_star) / (z1 - z_star) == pytest.approx(sol.delta_zero_sq, abs=1e-6)
 
 
+def test_a_singular_decoupling_matrix_ends_the_step_with_a_reason(hzd_result, monkeypatch):
+    """A feedback whose decoupling matrix LgLf is singular (numpy's LinAlgError in the right-hand
+    side) ends the step as "singular", and the walker names it, instead of a traceback."""
+    _, rep = hzd_result
+    sol = rep.solution
+    vc = VirtualConstraints(a=sol.a, theta_plus=sol.theta_plus, theta_minus=sol.theta_minus, source="hzd")
+    loop = ClosedLoop(sol.model, sol.hzd, vc, sol.p, sol.step_length)
+
+    def singular(_x):
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    monkeypatch.setattr(loop.controller, "closed_loop", singular)
+    st = loop.step(sol.X[:, 0], sol.step_time)
+    assert st.ended == "singular" and not st.touchdown and st.duration == 0.0
+    np.testing.assert_array_equal(st.x_end, sol.X[:, 0])
+    chk = Walker(loop, sol.params, sol.step_time, np.array([300, 300, 1500, 1500.0])).step(sol.X[:, 0])
+    assert "decoupling matrix" in chk.failure
+
+
 def test_simulate_hzd_result_poincare_matches_delta_zero_sq(hzd_result, tmp_path):
     out_dir, rep = hzd_result
     res = simulate_result_dir(out_dir, steps=6, out=tmp_path)

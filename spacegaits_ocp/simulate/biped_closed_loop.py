@@ -160,8 +160,9 @@ class ClosedLoop:
     def step(self, x0: np.ndarray, t_max: float, samples: int = 200) -> StepResult:
         """Integrate one stance from x0 until touchdown, a scuff, a fall, or t_max.
 
-        ``StepResult.ended`` names the event: ``"touchdown"``, ``"scuff"``, ``"fall"`` or
-        ``"timeout"``.
+        ``StepResult.ended`` names the event: ``"touchdown"``, ``"scuff"``, ``"fall"``,
+        ``"timeout"`` or ``"singular"`` (the feedback's decoupling matrix became singular; the
+        result then holds only x0).
         """
 
         def touchdown(t, x):
@@ -186,8 +187,15 @@ class ClosedLoop:
         fallen.direction = -1
         events = (touchdown, fallen) if self.scuffing else (touchdown, scuff, fallen)
         names = ("touchdown", "fall") if self.scuffing else ("touchdown", "scuff", "fall")
-        sol = solve_ivp(self.rhs, (0.0, t_max), np.asarray(x0, float), method="DOP853", rtol=RTOL,
-                        atol=ATOL, dense_output=True, events=events)
+        try:
+            sol = solve_ivp(self.rhs, (0.0, t_max), np.asarray(x0, float), method="DOP853", rtol=RTOL,
+                            atol=ATOL, dense_output=True, events=events)
+        except np.linalg.LinAlgError:
+            # the feedback's decoupling matrix LgLf is singular at some state of the step: the
+            # controller cannot enforce its outputs there, and the step ends where it started
+            x0 = np.asarray(x0, float)
+            return StepResult(t=np.zeros(1), x=x0[:, None], u=np.full((4, 1), np.nan), touchdown=False,
+                              duration=0.0, x_end=x0, ended="singular")
         ended = "timeout"
         for name, ev in zip(names, sol.t_events):
             if sol.status == 1 and len(ev) > 0:
@@ -348,7 +356,8 @@ class Walker:
         nan = np.full(10, np.nan)
         if not st.touchdown:
             why = {"scuff": "swing foot scuffed the ground", "fall": "fell (hip below half the leg length)",
-                   "timeout": "no touchdown within the step-time limit"}[st.ended]
+                   "timeout": "no touchdown within the step-time limit",
+                   "singular": "the controller's decoupling matrix LgLf became singular"}[st.ended]
             return StepCheck(st, nan, why, ratio)
         n = st.t.size
         stance = loop.model.stance
