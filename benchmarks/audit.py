@@ -61,8 +61,9 @@ def main(argv=None) -> int:
         below = r.success and r.cost < reported * (1 - RELATIVE) and reported - r.cost > ABSOLUTE
         beaten += below
         verdict = "COUNTEREXAMPLE" if below else ("failed" if not r.success else "ok")
-        print(f"{k:10.5g} {r.cost:11.5g} {r.solution.mesh_size:5d} {time.perf_counter() - t0:7.1f} {verdict}",
-              flush=True)
+        mesh = r.solution.mesh_size  # intervals; per phase (a list) for the quadruped
+        mesh = "+".join(str(m) for m in mesh) if isinstance(mesh, (list, tuple)) else str(mesh)
+        print(f"{k:10.5g} {r.cost:11.5g} {mesh:>5s} {time.perf_counter() - t0:7.1f} {verdict}", flush=True)
     print(f"{beaten} of {len(ks)} fixed-k solves beat the reported optimum by more than "
           f"{RELATIVE:.0%} and {ABSOLUTE:g}")
     return 1 if beaten else 0
