@@ -25,6 +25,7 @@ import itertools
 import numpy as np
 import pytest
 
+from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.quadruped_reference import reference_from_solve
 from spacegaits_ocp.models.virtual_leg import PARAM_ROLES
 from spacegaits_ocp.simulate.quadruped.files import write_simulation
@@ -346,3 +347,11 @@ def test_settings_validation():
         SimulationSettings(controller="magic").validate()
     with pytest.raises(InputError):
         dataclasses.replace(SimulationSettings(), pd_frequency=-1.0).validate()
+
+
+@pytest.mark.parametrize("key", ["friction_tolerance", "slip_tolerance"])
+def test_a_negative_tolerance_is_named_in_the_error(key):
+    """Bad settings name the key that is wrong and what is allowed."""
+    with pytest.raises(InputError) as err:
+        SimulationSettings(**{key: -0.1}).validate("simulate.toml")
+    assert (err.value.key, err.value.value) == (key, -0.1) and ">= 0" in err.value.message()

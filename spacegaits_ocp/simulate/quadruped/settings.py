@@ -115,8 +115,10 @@ class SimulationSettings:
             v = getattr(self, key)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InputError(source, key, v, "a number > 0")
-        if not (self.friction_tolerance >= 0 and self.slip_tolerance >= 0):
-            raise InputError(source, "friction_tolerance", self.friction_tolerance, ">= 0")
+        for key in ("friction_tolerance", "slip_tolerance"):
+            v = getattr(self, key)
+            if not (isinstance(v, (int, float)) and v >= 0):
+                raise InputError(source, key, v, "a number >= 0")
         if not self.pd_damping >= 0:
             raise InputError(source, "pd_damping", self.pd_damping, ">= 0")
 
