@@ -127,9 +127,10 @@ def reintegrate(ode: ca.Function, mesh_times: np.ndarray, X: np.ndarray, Xc_time
     tau_c = (Xc_times.reshape(N, d) - mesh_times[:-1, None]) / h[:, None]
     local_x1 = np.empty((nx, N))
     x = X[:, 0].copy()
+    keys = [tuple(np.round(tau_c[k], 12)) for k in range(N)]
     groups: dict[tuple, list[int]] = {}
-    for k in range(N):
-        groups.setdefault(tuple(np.round(tau_c[k], 12)), []).append(k)
+    for k, key in enumerate(keys):
+        groups.setdefault(key, []).append(k)
     plans = {}
     for key in groups:
         allv, grid = _grid(np.array(key), tau_dense, np.ones(1))
@@ -145,7 +146,7 @@ def reintegrate(ode: ca.Function, mesh_times: np.ndarray, X: np.ndarray, Xc_time
     local = np.max(np.abs(local_x1 - X[:, 1:]), axis=0)
     # the whole phase from x(0), interval after interval
     for k in range(N):
-        F, idx_c, idx_d, last = plans[tuple(np.round(tau_c[k], 12))]
+        F, idx_c, idx_d, last = plans[keys[k]]
         xs = np.asarray(F(x0=x, p=np.r_[U[:, k], p, h[k]])["xf"])
         x = xs[:, last]
         mesh_states[:, k + 1] = x

@@ -104,12 +104,18 @@ def best_index(results: list[NLPResult]) -> int:
 _WORKER: dict = {}
 
 
+def hold_bounds(ocp, bounds: dict | None):
+    """Set ``bounds`` ({block: (lower, upper)}, e.g. the stiffness held at one value) on the
+    NLP of ``ocp``; returns ``ocp``."""
+    for block, (lo, hi) in (bounds or {}).items():
+        ocp.nlp.set_bounds(block, lo, hi)
+    return ocp
+
+
 def _worker_init(backend: str, problem, mesh, cost, names, bounds=None) -> None:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     be = backend_named(backend)
-    ocp = be.build(problem, mesh, cost)
-    for block, (lo, hi) in (bounds or {}).items():
-        ocp.nlp.set_bounds(block, lo, hi)
+    ocp = hold_bounds(be.build(problem, mesh, cost), bounds)
     for name in sorted(names):
         be.ensure_solver(ocp, name)
     _WORKER["ocp"] = ocp
@@ -147,8 +153,7 @@ def multistart(backend, problem, mesh, starts: int, workers: int, seed: int, war
     build = 0.0
     if ocp is None:
         ocp, build = timed_build(backend, problem, mesh, cost)
-        for block, (lo, hi) in (bounds or {}).items():
-            ocp.nlp.set_bounds(block, lo, hi)
+        hold_bounds(ocp, bounds)
     jobs = guesses(backend, ocp, starts, seed, warm, list(also_from))
     names = {name for _, name in jobs}
     for name in sorted(names):
@@ -238,15 +243,10 @@ def local_solve(problem, starts: int | None = None, workers: int | None = None, 
     file_mesh = backend.initial_mesh(problem)
     ladder = backend.mesh_ladder(problem) if warm is None else []
 
-    def apply_bounds(ocp):
-        for name, (lo, hi) in (bounds or {}).items():
-            ocp.nlp.set_bounds(name, lo, hi)
-        return ocp
-
     def build(mesh, cost=None):
         ocp, t = timed_build(backend, problem, mesh, cost)
         tally.build += t
-        return apply_bounds(ocp)
+        return hold_bounds(ocp, bounds)
 
     def ladder_multistart(cost, warm_sol, n_starts):
         """The multistart on the first mesh, its best carried up the ladder to the file's mesh."""
