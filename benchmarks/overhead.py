@@ -8,6 +8,10 @@ Run: ``python benchmarks/overhead.py [--repeat R]``.  Writes a copy of the shipp
 checks, writing the files. It also reports the wall time of ``python -c "import
 spacegaits_ocp.cli"``, the import share. Target (issue 6): under 0.7 s outside IPOPT on this
 2-core machine with a warm kernel cache.
+
+The runs write Python's bytecode cache as an installed package does (``PYTHONDONTWRITEBYTECODE``
+is dropped from their environment), and one untimed run first fills it: otherwise every run
+would compile the package's modules again (about 0.1 s).
 """
 
 from __future__ import annotations
@@ -26,9 +30,16 @@ from spacegaits_ocp.shipped import problem_path
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def environment() -> dict[str, str]:
+    """The runs' environment: one BLAS thread, this checkout, bytecode written."""
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env
+
+
 def run_once(workdir: Path, problem: Path) -> tuple[float, float]:
     """(whole wall time [s], IPOPT wall time [s]) of one solve command."""
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
+    env = environment()
     out = workdir / "out"
     t0 = time.perf_counter()
     run = subprocess.run([sys.executable, "-m", "spacegaits_ocp", "solve", str(problem), "--starts", "1",
@@ -42,7 +53,7 @@ def run_once(workdir: Path, problem: Path) -> tuple[float, float]:
 
 
 def import_time(workdir: Path) -> float:
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
+    env = environment()
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-c", "import spacegaits_ocp.cli"], cwd=workdir, env=env, check=True)
     return time.perf_counter() - t0
@@ -60,6 +71,7 @@ def main(argv=None) -> int:
         # the local search: into the file's own [search] table where it has one
         local = '[search]\nmethod = "local"\n'
         problem.write_text(text.replace("[search]\n", local, 1) if "\n[search]\n" in text else text + "\n" + local)
+        run_once(work, problem)  # fills the bytecode cache
         print(f"{'run':>4s} {'total s':>8s} {'IPOPT s':>8s} {'outside IPOPT s':>16s}")
         for i in range(args.repeat):
             wall, ipopt = run_once(work, problem)

@@ -6,28 +6,36 @@ end; :func:`outcome_line` is the one line ``spacegaits solve`` prints.
 
 from __future__ import annotations
 
+from importlib import import_module
 from pathlib import Path
 
-from spacegaits_ocp.records import biped, hzd, quadruped
 from spacegaits_ocp.records.common import PLOTS
 from spacegaits_ocp.solve import backend_for, solve
 from spacegaits_ocp.solve.result import SolveResult
 
-#: The writer of each back end's results (``write(result, out_dir, plots) -> summary``).
+#: The writer of each back end's results (``write(result, out_dir, plots) -> summary``), as
+#: (module, function): a back end's records module is imported when it is first used, so that
+#: writing a biped's result does not load the quadruped's.
 WRITERS = {
-    "biped-collocation": biped.write_results,
-    "biped-hzd": hzd.write_hzd_results,
-    "quadruped": quadruped.write_results,
+    "biped-collocation": ("spacegaits_ocp.records.biped", "write_results"),
+    "biped-hzd": ("spacegaits_ocp.records.hzd", "write_hzd_results"),
+    "quadruped": ("spacegaits_ocp.records.quadruped", "write_results"),
 }
 
 
 #: The reader of each back end's result directories as a start
-#: (``read(result_dir, problem, source, key) -> solution``).
+#: (``read(result_dir, problem, source, key) -> solution``), as (module, function).
 READERS = {
-    "biped-collocation": biped.read_solution,
-    "biped-hzd": hzd.read_hzd_solution,
-    "quadruped": quadruped.read_solution,
+    "biped-collocation": ("spacegaits_ocp.records.biped", "read_solution"),
+    "biped-hzd": ("spacegaits_ocp.records.hzd", "read_hzd_solution"),
+    "quadruped": ("spacegaits_ocp.records.quadruped", "read_solution"),
 }
+
+
+def _load(entry: tuple[str, str]):
+    """The function an entry of :data:`WRITERS` or :data:`READERS` names."""
+    module, name = entry
+    return getattr(import_module(module), name)
 
 
 def read_solution(result_dir, problem, source: str = "read_solution()", key: str = "result_dir"):
@@ -61,14 +69,14 @@ def read_solution(result_dir, problem, source: str = "read_solution()", key: str
         The directory is missing, has no ``solution.json`` (a folder written before
         schema_version 2), or holds a result of another model, method or sequence.
     """
-    return READERS[backend_for(problem).name](result_dir, problem, source=source, key=key)
+    return _load(READERS[backend_for(problem).name])(result_dir, problem, source=source, key=key)
 
 
 def write_result(result: SolveResult, out_dir, plots: bool | str = True) -> dict:
     """Write a solve's result directory; returns the summary.json content.  ``plots``: the
     figures (:data:`~spacegaits_ocp.records.common.PLOTS`: ``"default"`` / True the two each
     result directory keeps, ``"all"``, ``"none"`` / False)."""
-    return WRITERS[result.backend](result, Path(out_dir), plots=plots)
+    return _load(WRITERS[result.backend])(result, Path(out_dir), plots=plots)
 
 
 def outcome_line(result: SolveResult, summary: dict, out_dir) -> str:

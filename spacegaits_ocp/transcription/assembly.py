@@ -37,7 +37,6 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
-import scipy.sparse as sps
 
 from spacegaits_ocp.transcription.kernels import (
     constraint_jacobian_kernel,
@@ -159,10 +158,10 @@ class KernelAssembly:
         if ca.depends_on(ca.vertcat(dfY, dgY), ca.vertcat(w, Yv)):
             raise AssemblyDeclined("the objective or a constraint is nonlinear in a kernel output")
         cf, cg = ca.Function("coefficients", [w, *Y], [dfY, dgY])(np.zeros(n), *[0] * len(Y))
-        self.G_Y = sps.csc_matrix(cg.sparse())  # (m, nY)
+        self.G_Y = _Csc(cg)  # (m, nY)
         c_Y = np.asarray(ca.densify(cf)).ravel()
         self.Ybar = self.sigma * objective_scale * ca.DM(c_Y) + ca.mtimes(
-            _dm(self.G_Y.T @ sps.diags(self.inv_sg)), self.lam)
+            ca.mtimes(ca.diag(ca.DM(self.inv_sg)), cg).T, self.lam)
         f0, g0 = ca.graph_substitute([f, g], outs, [ca.DM.zeros(y.sparsity()) for y in Y])
         self.f0, self.g0 = ca.substitute([f0, g0], blocks, pieces)
         self.g_full = ca.substitute([g], blocks, pieces)[0]
@@ -277,9 +276,9 @@ class KernelAssembly:
             for zbar, vi in grads:
                 # scatter-add the kernels' input gradients at q's entries
                 k_idx, e_idx = np.nonzero(vi >= n)
-                S = sps.csc_matrix((np.ones(k_idx.size), (vi[k_idx, e_idx] - n, k_idx * vi.shape[1] + e_idx)),
-                                   shape=(self.n_q, vi.size))
-                qbar = qbar + ca.mtimes(_dm(S), ca.vec(zbar))
+                S = _dm(vi[k_idx, e_idx] - n, k_idx * vi.shape[1] + e_idx, np.ones(k_idx.size),
+                        (self.n_q, vi.size))
+                qbar = qbar + ca.mtimes(S, ca.vec(zbar))
             cq = ca.MX.sym("cq", self.n_q)
             curv = ca.Function("q_curvature", [z, cq], [ca.triu(ca.hessian(ca.dot(cq, self.Qz), z)[0])])
             H = H + curv(z, qbar)
@@ -340,9 +339,9 @@ def _scatter(rows, cols, vals, src, shape, n_src, local: ca.MX) -> ca.MX:
     """The sparse MX of ``shape`` whose (rows[t], cols[t]) entry sums vals[t] * local[src[t]]."""
     key = cols * shape[0] + rows
     uniq, target = np.unique(key, return_inverse=True)  # column-major order of the pattern
-    M = sps.csc_matrix((vals, (target.ravel(), src)), shape=(uniq.size, n_src))
+    M = _dm(target.ravel(), src, vals, (uniq.size, n_src))
     sp = ca.Sparsity.triplet(shape[0], shape[1], (uniq % shape[0]).tolist(), (uniq // shape[0]).tolist())
-    return ca.MX(sp, ca.mtimes(_dm(M), local))
+    return ca.MX(sp, ca.mtimes(M, local))
 
 
 def _as_selection(a: ca.MX, z: ca.MX, q_offset: int, q_exprs: list, q_syms: list):
@@ -352,27 +351,43 @@ def _as_selection(a: ca.MX, z: ca.MX, q_offset: int, q_exprs: list, q_syms: list
     J = ca.jacobian(a, z)
     nonlinear = ({r for r in range(a.numel()) if ca.depends_on(J[r, :], z)} if ca.depends_on(J, z)
                  else set())
-    Jn = sps.csr_matrix(ca.Function("selection", [z], [J])(np.zeros(z.numel())).sparse())
-    counts = np.diff(Jn.indptr)
-    col = np.full(a.numel(), -1, dtype=np.int64)
-    val = np.ones(a.numel())
-    entries = [a[r] for r in range(a.numel())]
-    for r in range(a.numel()):
-        if r in nonlinear or counts[r] > 1:
-            col[r] = q_offset + len(q_exprs)
-            q_exprs.append(a[r])
-            q_syms.append(ca.MX.sym(f"q{len(q_syms)}"))
-            entries[r] = q_syms[-1]
-        elif counts[r] == 1:
-            col[r] = Jn.indices[Jn.indptr[r]]
-            val[r] = Jn.data[Jn.indptr[r]]
-    return col, val, ca.vertcat(*entries) if nonlinear or np.any(counts > 1) else a
+    Jn = ca.Function("selection", [z], [J])(np.zeros(z.numel()))
+    r_nz, c_nz = (np.asarray(v, dtype=np.int64) for v in Jn.sparsity().get_triplet())
+    counts = np.bincount(r_nz, minlength=a.numel())
+    only_col = np.full(a.numel(), -1, dtype=np.int64)  # a row's column, where it has one entry
+    only_val = np.ones(a.numel())
+    only_col[r_nz], only_val[r_nz] = c_nz, np.asarray(Jn.nonzeros())
+    col = np.where(counts == 1, only_col, -1)
+    val = np.where(counts == 1, only_val, 1.0)
+    lifted = sorted(nonlinear | set(np.flatnonzero(counts > 1).tolist()))
+    if not lifted:
+        return col, val, a
+    entries = ca.vertsplit(a, 1)
+    for r in lifted:
+        col[r], val[r] = q_offset + len(q_exprs), 1.0
+        q_exprs.append(entries[r])
+        q_syms.append(ca.MX.sym(f"q{len(q_syms)}"))
+        entries[r] = q_syms[-1]
+    return col, val, ca.vertcat(*entries)
 
 
-def _dm(A) -> ca.DM:
-    """A scipy sparse matrix as a DM (canonical CSC: sorted, no duplicates)."""
-    A = sps.csc_matrix(A)
-    A.sum_duplicates()
-    A.sort_indices()
-    sp = ca.Sparsity(A.shape[0], A.shape[1], A.indptr.tolist(), A.indices.tolist())
-    return ca.DM(sp, A.data)
+def _dm(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, shape: tuple[int, int]) -> ca.DM:
+    """The (shape) DM whose (rows[t], cols[t]) entry sums vals[t] (canonical CSC: sorted, no
+    duplicates)."""
+    rows, cols = np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
+    uniq, target = np.unique(cols * shape[0] + rows, return_inverse=True)
+    data = np.bincount(target.ravel(), weights=np.asarray(vals, float), minlength=uniq.size)
+    colind = np.r_[0, np.cumsum(np.bincount(uniq // shape[0], minlength=shape[1]))]
+    sp = ca.Sparsity(shape[0], shape[1], colind.tolist(), (uniq % shape[0]).tolist())
+    return ca.DM(sp, data)
+
+
+class _Csc:
+    """The compressed-column arrays of a DM: ``indptr`` (ncol + 1), ``indices`` (row of each
+    nonzero) and ``data``."""
+
+    def __init__(self, A: ca.DM):
+        sp = A.sparsity()
+        self.indptr = np.asarray(sp.colind(), dtype=np.int64)
+        self.indices = np.asarray(sp.row(), dtype=np.int64)
+        self.data = np.asarray(A.nonzeros(), float)

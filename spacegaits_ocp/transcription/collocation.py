@@ -40,7 +40,10 @@ options of :data:`INTERVAL_FUNCTION_OPTIONS` it builds in 0.6 s and solves in
 
 from __future__ import annotations
 
+import hashlib
+from collections import OrderedDict
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -373,11 +376,7 @@ class PhaseGrid:
             X = Xm
         h = T * ca.DM(fractions).T  # (1, N)
 
-        F = cls.interval_function(phase, scheme, path, integrand, p_constant, time_scaled=time_scaled)
-        library = None
-        if compile:
-            F, info = compiled_kernel(F)
-            library = info.path
+        F, library = _interval_kernel(phase, scheme, path, integrand, p_constant, time_scaled, compile)
         p_free = p[free_parameters(phase.np, p_constant)] if phase.np else p
         dyn, start, end, cont, pv, iv = nlp.kernel_map(
             F, N, [X[:, :N], ca.reshape(Xc, nx * d, N), U, A0, X[:, 1:],
@@ -412,3 +411,36 @@ class PhaseGrid:
         h = np.diff(edges)
         tc = (edges[:-1, None] + h[:, None] * self.scheme.tau[None, 1:]).ravel()
         return {"mesh": edges, "collocation": tc}
+
+
+#: How many interval Functions :func:`_interval_kernel` keeps.
+KERNEL_CACHE_SIZE = 16
+_KERNELS: OrderedDict[str, tuple[ca.Function, Path | None]] = OrderedDict()
+
+
+def _interval_kernel(phase: Phase, scheme: CollocationScheme, path, integrand, p_constant, time_scaled: bool,
+                     compile: bool) -> tuple[ca.Function, Path | None]:
+    """:meth:`PhaseGrid.interval_function` and, with ``compile``, its compiled library (else
+    None), by content: the phase's residual, ``path`` and ``integrand`` (serialised), the scheme,
+    the constant parameters and the flags.  None of them depends on the mesh, so a refined mesh
+    or another design value reuses the Function instead of building and hashing it again."""
+    h = hashlib.sha1()
+    for f in (phase.residual, path, integrand):
+        h.update(b"-" if f is None else f.serialize().encode())
+        h.update(b"|")
+    h.update(f"{phase.name}|{scheme.scheme}|{scheme.degree}|{time_scaled}|{compile}|".encode())
+    h.update(b"-" if p_constant is None else np.asarray(p_constant, float).tobytes())
+    key = h.hexdigest()
+    if key in _KERNELS:
+        _KERNELS.move_to_end(key)
+        return _KERNELS[key]
+    F = PhaseGrid.interval_function(phase, scheme, path, integrand, p_constant, time_scaled=time_scaled)
+    library = None
+    if compile:
+        F, info = compiled_kernel(F)
+        library = info.path
+    _KERNELS[key] = (F, library)
+    if len(_KERNELS) > KERNEL_CACHE_SIZE:
+        _KERNELS.popitem(last=False)
+    return F, library
+
