@@ -96,7 +96,8 @@ SEARCH_TABLE: dict[str, Key] = {
                         "as `solve` with design.k_mode = 'fixed' does), start a joint solve (k free) from each, "
                         "and hold the reported optimum at or below them"),
     "final_candidates": Key(int, 1, doc="profile: the lowest candidates on the file's mesh (k more than 25 % apart) that are "
-                            "each refined and checked; the lowest that passes is reported", lo=1, hi=20),
+                            "each refined and checked; the lowest that passes is reported (when none passes, up to 2 more "
+                            "until one does)", lo=1, hi=20),
     "local_rounds": Key(int, 2, doc="local points: rounds of midpoints, each beside the search.joint_starts best "
                         "points so far (held or joint from them)", lo=0, hi=10),
 }

@@ -111,6 +111,42 @@ def test_final_candidates_refine_one_gait_per_basin(monkeypatch):
     assert found.cost == pytest.approx(min(f["objective"] for f in finals)) == pytest.approx(f_star, abs=1e-8)
 
 
+def test_when_the_lowest_candidate_fails_its_checks_the_next_one_is_reported(monkeypatch):
+    """``search.final_candidates = 1`` and the better basin's gait fails a check: the next
+    candidate of distinct k (the other basin) is refined too and, passing, reported."""
+    from spacegaits_ocp.solve import backends
+    from spacegaits_ocp.solve.result import Check, CheckReport
+    from spacegaits_ocp.solve.search import search_solve
+
+    (k_worse, f_worse), (k_star, _) = TwoBasinBackend.minima()
+    be = TwoBasinBackend()
+    be.check = lambda problem, sol: CheckReport(checks={"basin": Check("basin", float(abs(sol.k - k_star) < 0.5), 0.0)})
+    monkeypatch.setitem(backends._INSTANCES, be.name, be)
+    prob = load(problem_path("biped_J1_kfree")).with_changes(
+        {"design.k_min": 0.0, "design.k_max": 5.0, "design.k": 0.5, "solver.starts": 1, "search.points": 11,
+         "search.spacing": "linear", "search.final_candidates": 1}, name="two_basins_fallback")
+    found = search_solve(prob, workers=1, progress=None, backend=be)
+    finals = found.search["final_candidates"]
+    assert [f["success"] for f in finals] == [False, True]
+    assert found.success and found.solution.design["k"] == pytest.approx(k_worse, abs=1e-4)
+    assert found.cost == pytest.approx(f_worse, abs=1e-8)
+
+
+def test_a_held_point_warm_starts_as_the_fixed_k_file_does():
+    """The search's held points choose their warm-start cost as ``design.k_mode = "fixed"`` does
+    (biped J2: from J3; with k free: from J1), so a held point is the audit's fixed-k solve."""
+    from spacegaits_ocp.solve.backends import backend_for
+    from spacegaits_ocp.solve.driver import _as_stated
+
+    prob = load(problem_path("biped_J2_kfree"))
+    be = backend_for(prob)
+    assert be.warm_start_cost(prob) == "J1"
+    held = _as_stated(prob, {"k": (7000.0, 7000.0)}, "k")
+    assert held["design"]["k_mode"] == "fixed" and held["design"]["k"] == 7000.0
+    assert be.warm_start_cost(held) == be.warm_start_cost(prob.with_changes({"design.k_mode": "fixed"})) == "J3"
+    assert _as_stated(prob, None, "k") is prob and _as_stated(prob, {"k": (1.0, 2.0)}, "k") is prob
+
+
 def test_the_certificate_is_in_summary_json(tmp_path):
     """A shipped k-free problem (the HZD J2 one, coarse) writes the profile, the certificate, the
     active constraints and profile.png."""

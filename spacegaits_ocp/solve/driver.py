@@ -201,6 +201,16 @@ def _provisional(backend, ocp, res):
                                                 res.time_function_eval))
 
 
+def _as_stated(problem, bounds: dict | None, block: str):
+    """``problem`` as the file would state it: with ``design.{block}_mode = "fixed"`` at the value
+    where ``bounds`` hold the design block at one value (the search's held points), so that the
+    choice of warm-start cost is the one a fixed-k solve of the file makes."""
+    lo, hi = (bounds or {}).get(block, (None, None))
+    if lo is None or lo != hi or problem["design"].get(f"{block}_mode") != "free":
+        return problem
+    return problem.with_changes({f"design.{block}_mode": "fixed", f"design.{block}": float(lo)})
+
+
 def local_solve(problem, starts: int | None = None, workers: int | None = None, seed: int | None = None,
                 warm=None, also_from=(), progress=default_progress, backend=None, bounds: dict | None = None,
                 refine: bool = True) -> SolveResult:
@@ -269,7 +279,7 @@ def local_solve(problem, starts: int | None = None, workers: int | None = None, 
             tally.add(res, t)
         return ms, ocp, res
 
-    pre = backend.warm_start_cost(problem) if warm is None else None
+    pre = backend.warm_start_cost(_as_stated(problem, bounds, backend.design_block)) if warm is None else None
     if pre is not None:
         _log(progress, f"{problem.name}: warm start, solving {pre} first ({starts} start(s))")
         _, ocp0, res0 = ladder_multistart(pre, None, starts)

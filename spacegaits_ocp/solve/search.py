@@ -22,7 +22,8 @@ optimum).  With ``search.method = "profile"`` (the default for a free k) :func:`
    midpoints beside the ``search.joint_starts`` best of those points and solve them alike.
    Every held point and every joint solve from one is a candidate of the reported optimum;
    the lowest candidate on the file's mesh is refined and checked by the driver (the
-   ``search.final_candidates`` lowest of distinct k, each refined, the lowest that passes reported);
+   ``search.final_candidates`` lowest of distinct k, each refined, the lowest that passes reported;
+   when none passes, up to :data:`EXTRA_FINALS` more, until one does);
 3. writes a *certificate*: whether the joint optimum on the profile mesh is at or below every
    successful profile point (within :data:`CERTIFICATE_TOLERANCE` relative).  When a profile
    point is lower than every joint solve, that gait (k fixed there) is carried to the file's
@@ -61,6 +62,9 @@ MIN_GAP = 0.02
 #: Final candidates (search.final_candidates) differ in k by more than this (relative): joint
 #: solves from many held points end in one basin, and refining its copies would add nothing.
 FINAL_GAP = 0.25
+#: When none of the ``search.final_candidates`` passes its checks, up to this many further
+#: candidates (the next lowest of distinct k) are refined, until one passes.
+EXTRA_FINALS = 2
 
 
 def profile_grid(problem) -> np.ndarray:
@@ -300,10 +304,12 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
         k_c = float(c[1].w[c[1].blocks[block].offset])
         if all(abs(k_c - k_o) > FINAL_GAP * max(abs(k_c), abs(k_o)) for k_o, _ in chosen):
             chosen.append((k_c, c))
-        if len(chosen) == se["final_candidates"]:
+        if len(chosen) == se["final_candidates"] + EXTRA_FINALS:
             break
     finals = []
-    for _, (source_c, res_c, ocp_c, fixed_c) in chosen:
+    for i, (_, (source_c, res_c, ocp_c, fixed_c)) in enumerate(chosen):
+        if i >= se["final_candidates"] and any(f[3].success for f in finals):
+            break
         if progress and len(chosen) > 1:
             progress(f"  refining the candidate from {source_c} (objective {res_c.f:.6g} on the file's mesh)")
         sol_c = backend.extract(ocp_c, res_c, info(res_c))
