@@ -169,7 +169,7 @@ def test_outputs_summary_and_trajectory(solved, tmp_path):
     assert t[0] == 0.0 and t[-1] == pytest.approx(rep.solution.step_time)
     assert np.all(np.diff(t) > 0)
     for png in ("stick_figure.png", "joints.png", "leg_forces.png", "com.png", "grf.png"):
-        assert (tmp_path / png).stat().st_size > 10_000
+        assert (tmp_path / png).stat().st_size > 6_000  # two empty panels: about 4.7 kB
     assert on_disk["files"] == ["summary.json", "trajectory.csv", "solution.json", "stick_figure.png", "joints.png",
                                 "leg_forces.png", "com.png", "grf.png"]
     # by default a result directory keeps two figures

@@ -87,7 +87,9 @@ def _write_csv(traj: dict[str, np.ndarray], path, columns=None) -> None:
                              for c in columns])
 
 
-def _assert_png(path, min_bytes: int = 10_000) -> None:
+def _assert_png(path, min_bytes: int = 6_000) -> None:
+    """A PNG with content: larger than two empty panels (about 4.7 kB with the 256-colour palette
+    of save_figure), more than 200 x 200 pixels, a fair number of them dark."""
     assert path.is_file()
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert path.stat().st_size > min_bytes

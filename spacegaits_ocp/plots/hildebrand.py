@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from spacegaits_ocp.analysis.hildebrand import (
@@ -19,16 +18,14 @@ from spacegaits_ocp.analysis.hildebrand import (
     HildebrandPoint,
     HildebrandResult,
 )
-from spacegaits_ocp.plots.style import STYLE
+from spacegaits_ocp.plots.style import save_figure
 
 #: Vertical order of the feet in a footfall diagram (top to bottom), Hildebrand's usual one.
 _FOOT_ORDER = ("LF", "RF", "LH", "RH", "fore", "hind", "left", "right")
 
 
 def _save(fig: Figure, path) -> str:
-    FigureCanvasAgg(fig)
-    fig.savefig(str(path), dpi=STYLE.dpi)
-    return str(path)
+    return str(save_figure(fig, path))
 
 
 def plot_footfall(

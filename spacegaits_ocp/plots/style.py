@@ -7,6 +7,7 @@ no pyplot global state is created or leaked; every figure is written with
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,6 +17,10 @@ matplotlib.use("Agg")
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from PIL import Image
+
+#: Colours of a written PNG's palette (:func:`save_figure`).
+PNG_COLOURS = 256
 
 
 @dataclass(frozen=True)
@@ -25,8 +30,7 @@ class PlotStyle:
     Attributes
     ----------
     dpi : int
-        Resolution of the written PNG files [dots per inch]; at 100 a biped result's two
-        figures take 50-100 kB each, about 17 % less than at 120.
+        Resolution of the written PNG files [dots per inch].
     panel_width : float
         Width of one panel [inch].
     panel_height : float
@@ -75,7 +79,9 @@ def new_figure(nrows: int = 1, ncols: int = 1, *, width: float | None = None,
 
 
 def save_figure(fig: Figure, path: str | Path) -> Path:
-    """Write ``fig`` as a PNG to ``path`` (parent directories are created).
+    """Write ``fig`` as a PNG to ``path`` (parent directories are created), at
+    :attr:`PlotStyle.dpi`, with a palette of at most :data:`PNG_COLOURS` colours: line plots need
+    few, and the file is about a quarter of the RGBA one (the result folders in git stay small).
 
     Returns
     -------
@@ -84,7 +90,12 @@ def save_figure(fig: Figure, path: str | Path) -> Path:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, format="png", dpi=STYLE.dpi)
+    if fig.canvas is None or not isinstance(fig.canvas, FigureCanvasAgg):
+        FigureCanvasAgg(fig)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=STYLE.dpi)
+    image = Image.open(buffer).convert("RGBA")
+    image.quantize(colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE).save(path, format="PNG", optimize=True)
     return path
 
 
