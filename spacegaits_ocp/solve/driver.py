@@ -213,7 +213,7 @@ def _as_stated(problem, bounds: dict | None, block: str):
 
 def local_solve(problem, starts: int | None = None, workers: int | None = None, seed: int | None = None,
                 warm=None, also_from=(), progress=default_progress, backend=None, bounds: dict | None = None,
-                refine: bool = True) -> SolveResult:
+                refine: bool = True, solved: tuple | None = None) -> SolveResult:
     """Solve ``problem`` by the local multistart, the ladder, refinement and checks.
 
     Parameters
@@ -239,6 +239,10 @@ def local_solve(problem, starts: int | None = None, workers: int | None = None, 
         value by the design search).
     refine : bool
         Refine the mesh while a curable check fails (False: check the first mesh only).
+    solved : (ocp, NLPResult), optional
+        A solve of the problem on the file's mesh (``bounds`` applied) to check and refine
+        instead of the multistart (``starts``, ``warm`` and ``also_from`` are then unused): the
+        design search's candidates, which a re-solve from their own solution can move.
     """
     backend = backend or backend_for(problem)
     backend.validate(problem)
@@ -279,7 +283,8 @@ def local_solve(problem, starts: int | None = None, workers: int | None = None, 
             tally.add(res, t)
         return ms, ocp, res
 
-    pre = backend.warm_start_cost(_as_stated(problem, bounds, backend.design_block)) if warm is None else None
+    pre = backend.warm_start_cost(_as_stated(problem, bounds, backend.design_block)) \
+        if warm is None and solved is None else None
     if pre is not None:
         _log(progress, f"{problem.name}: warm start, solving {pre} first ({starts} start(s))")
         _, ocp0, res0 = ladder_multistart(pre, None, starts)
@@ -290,7 +295,12 @@ def local_solve(problem, starts: int | None = None, workers: int | None = None, 
         ladder = []
     _log(progress, f"{problem.name}: {backend.name}, {problem.cost}, {max(starts, int(warm is not None))} start(s)"
          + (f" and {len(also_from)} from other optima" if also_from else ""))
-    ms, ocp, res = ladder_multistart(None, warm, starts)
+    if solved is None:
+        ms, ocp, res = ladder_multistart(None, warm, starts)
+    else:
+        ocp, res = solved
+        ms = Multistart(ocp=ocp, best=res, best_index=0, results=[res], build_time=0.0)
+        tally.add(res)
     meshes = [h["mesh"] for h in history if h.get("role") == "presolve"]
     meshes.append(backend.mesh_size(ocp))
 

@@ -312,9 +312,8 @@ def search_solve(problem, starts: int | None = None, workers: int | None = None,
             break
         if progress and len(chosen) > 1:
             progress(f"  refining the candidate from {source_c} (objective {res_c.f:.6g} on the file's mesh)")
-        sol_c = backend.extract(ocp_c, res_c, info(res_c))
-        r = local_solve(problem, starts=0, workers=1, seed=seed, warm=sol_c, progress=progress, backend=backend,
-                        bounds={block: (fixed_c, fixed_c)} if fixed_c is not None else None)
+        r = local_solve(problem, starts=0, workers=1, seed=seed, progress=progress, backend=backend,
+                        bounds={block: (fixed_c, fixed_c)} if fixed_c is not None else None, solved=(ocp_c, res_c))
         finals.append((source_c, res_c, fixed_c, r))
     source0, res0, fixed_k, result = min(finals, key=lambda f: (not f[3].success, f[3].nlp_result.f))
     notes = []
