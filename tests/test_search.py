@@ -17,6 +17,14 @@ from spacegaits_ocp.solve import local_solve, solve
 from spacegaits_ocp.solve.search import CERTIFICATE_TOLERANCE, profile_grid, searches
 
 
+def _two_basin_problem(name: str, points: int, changes: dict | None = None):
+    """biped_J1_kfree's settings with k in [0, 5] for :class:`TwoBasinBackend` (one start, a linear
+    grid of ``points``), with ``changes`` on top."""
+    return load(problem_path("biped_J1_kfree")).with_changes(
+        {"design.k_min": 0.0, "design.k_max": 5.0, "design.k": 0.5, "solver.starts": 1, "search.points": points,
+         "search.spacing": "linear", **(changes or {})}, name=name)
+
+
 def test_log_grid_starts_positive_and_has_zero_as_its_own_point():
     prob = load(problem_path("biped_J1_kfree"))
     ks = profile_grid(prob.with_changes({"search.points": 5}))
@@ -37,9 +45,7 @@ def two_basins(monkeypatch, tmp_path):
 
     be = TwoBasinBackend()
     monkeypatch.setitem(backends._INSTANCES, be.name, be)
-    prob = load(problem_path("biped_J1_kfree")).with_changes(
-        {"design.k_min": 0.0, "design.k_max": 5.0, "design.k": 0.5, "solver.starts": 1, "search.points": 11,
-         "search.spacing": "linear"}, name="two_basins")
+    prob = _two_basin_problem("two_basins", points=11)
     local = local_solve(prob, workers=1, progress=None, backend=be)
     found = search_solve(prob, workers=1, progress=None, backend=be)
     return prob, local, found
@@ -67,9 +73,7 @@ def test_local_points_hold_k_at_each_grid_value_and_bound_the_reported_optimum(m
 
     be = TwoBasinBackend()
     monkeypatch.setitem(backends._INSTANCES, be.name, be)
-    prob = load(problem_path("biped_J1_kfree")).with_changes(
-        {"design.k_min": 0.0, "design.k_max": 5.0, "design.k": 0.5, "solver.starts": 1, "search.points": 6,
-         "search.spacing": "linear", "search.local_points": True}, name="two_basins_local")
+    prob = _two_basin_problem("two_basins_local", points=6, changes={"search.local_points": True})
     found = search_solve(prob, workers=1, progress=None, backend=be)
     held = found.search["local_points"]
     k = np.array([h["k"] for h in held])
@@ -97,9 +101,7 @@ def test_final_candidates_refine_one_gait_per_basin(monkeypatch):
 
     be = TwoBasinBackend()
     monkeypatch.setitem(backends._INSTANCES, be.name, be)
-    prob = load(problem_path("biped_J1_kfree")).with_changes(
-        {"design.k_min": 0.0, "design.k_max": 5.0, "design.k": 0.5, "solver.starts": 1, "search.points": 11,
-         "search.spacing": "linear", "search.final_candidates": 2}, name="two_basins_finals")
+    prob = _two_basin_problem("two_basins_finals", points=11, changes={"search.final_candidates": 2})
     found = search_solve(prob, workers=1, progress=None, backend=be)
     finals = found.search["final_candidates"]
     assert len(finals) == 2 and all(f["success"] for f in finals)
@@ -122,9 +124,7 @@ def test_when_the_lowest_candidate_fails_its_checks_the_next_one_is_reported(mon
     be = TwoBasinBackend()
     be.check = lambda problem, sol: CheckReport(checks={"basin": Check("basin", float(abs(sol.k - k_star) < 0.5), 0.0)})
     monkeypatch.setitem(backends._INSTANCES, be.name, be)
-    prob = load(problem_path("biped_J1_kfree")).with_changes(
-        {"design.k_min": 0.0, "design.k_max": 5.0, "design.k": 0.5, "solver.starts": 1, "search.points": 11,
-         "search.spacing": "linear", "search.final_candidates": 1}, name="two_basins_fallback")
+    prob = _two_basin_problem("two_basins_fallback", points=11, changes={"search.final_candidates": 1})
     found = search_solve(prob, workers=1, progress=None, backend=be)
     finals = found.search["final_candidates"]
     assert [f["success"] for f in finals] == [False, True]
