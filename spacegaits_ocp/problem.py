@@ -150,6 +150,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                     "after impact", lo=0.0),
         "touchdown_velocity_min": Key(float, 1e-3, "m/s", "swing foot's downward velocity at impact",
                                       lo=0.0),
+        "mu_margin": Key(float, 1.0, "-", "friction margin: the stance foot's force and the impact impulse "
+                         "use at most mu_margin * mu of the friction cone", lo=0.0, lo_open=True, hi=1.0),
+        "normal_force_min": Key(float, 0.0, "-", "least normal force on the stance foot throughout the step, "
+                                "as a fraction of the weight m g", lo=0.0, hi=1.0),
+        "clearance_height": Key(float, 0.0, "m", "with gait.clearance: the swing foot stays at or above "
+                                "clearance_height * 4 s (1 - s), s = t / T (zero at lift-off and touchdown, this "
+                                "height at mid-step)", lo=0.0),
         "fixed_pose": Key(bool, False, doc="impose the seed's fixed double-support pose at impact: "
                           "q = (a, -a, 0, 0, a), a = gait.pose_angle (torso upright, legs at rest length)"),
         "pose_angle": Key(float, math.pi / 8, "rad", "leg angle a from the vertical in the fixed "
@@ -160,6 +167,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "torque_max": Key(float, 300.0, "N m", "bound on |u1|, |u2| (hip torques)", lo=0.0, lo_open=True),
         "force_max": Key(float, 1500.0, "N", "bound on |u3|, |u4| (leg motor forces)", lo=0.0,
                          lo_open=True),
+        "use_max": Key(float, 1.0, "-", "fraction of the limits the gait may use: |u| <= use_max * limit",
+                       lo=0.0, lo_open=True, hi=1.0),
     },
     "transcription": {
         "method": Key(str, "collocation", doc="transcription: free direct collocation, or hybrid zero "
@@ -375,6 +384,9 @@ def _check_consistency(source: str, values: dict) -> None:
     if values["gait"]["leg_deflection_max"] >= values["robot"]["leg_length"]:
         raise InputError(source, "gait.leg_deflection_max", values["gait"]["leg_deflection_max"],
                          f"< robot.leg_length = {values['robot']['leg_length']:g} m")
+    if values["gait"]["clearance_height"] > 0.0 and not values["gait"]["clearance"]:
+        raise InputError(source, "gait.clearance_height", values["gait"]["clearance_height"],
+                         "0 when gait.clearance = false (a clearance height needs the clearance constraint)")
     tr = values["transcription"]
     if tr["presolve"] >= tr["intervals"]:
         raise InputError(source, "transcription.presolve", tr["presolve"],

@@ -34,6 +34,29 @@ def test_shipped_problem_converges_and_passes_every_check(solved, name):
     np.testing.assert_allclose(sol.X[:, 0], sol.x_plus, atol=1e-7)
 
 
+def test_the_robust_file_keeps_its_margins_on_the_dense_grid(solved, tmp_path):
+    """biped_J1_kfree_robust: the friction use, the least normal force, the clearance above its
+    profile and the actuator use, measured on the dense re-integrated grid, honour the file's
+    margins (to the checks' force tolerance between the collocation points), and summary.json
+    reports them beside the requested values; the nominal file uses more of the friction cone."""
+    rep = solved("biped_J1_kfree_robust")
+    gait, act = rep.problem["gait"], rep.problem["actuators"]
+    assert rep.success, rep.reason
+    found = write_results(rep, tmp_path, plots=False)["margins"]
+    got, asked = found["achieved"], found["requested"]
+    assert asked == {"gait.mu_margin": 0.8, "gait.normal_force_min": 0.1, "gait.clearance_height": 0.02,
+                     "actuators.use_max": 0.9}
+    assert got["friction_use"] <= gait["mu_margin"] + 1e-3
+    assert got["impulse_friction_use"] <= gait["mu_margin"] + 1e-6
+    assert got["normal_force_min"] >= gait["normal_force_min"] - 1e-3
+    assert got["clearance_above_profile_min"] >= -1e-3 * rep.problem["robot"]["leg_length"]
+    assert got["swing_foot_height_max"] >= gait["clearance_height"]
+    assert got["actuator_use"] <= act["use_max"] + 1e-9
+    nominal = solved("biped_J1_kfree").checks.details["margins"]
+    assert nominal["friction_use"] > gait["mu_margin"] + 1e-3 or nominal["normal_force_min"] < 0.1 - 1e-3
+    assert rep.cost >= solved("biped_J1_kfree").cost
+
+
 def test_presolve_ladder_carries_the_coarse_optimum_to_the_file_mesh(solved):
     """``transcription.presolve = 6`` (biped_J1_k0): the multistart runs on 6 intervals, its
     optimum warm-starts 15 and then the file's 30; the coarse optima are in the history, the

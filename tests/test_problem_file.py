@@ -59,6 +59,14 @@ def assert_one_line_error(code, err, path, key, value_text, allowed_text, out):
     ("[environment]\nbody = \"Vulcan\"\n", "environment.body", "'Vulcan'", "one of Earth"),
     ("[environment]\nslope = 60.0\n", "environment.slope", "60.0", "<= 45 [deg]"),
     ("[design]\nk_mode = \"free\"\nk = 200.0\nk_min = 500.0\n", "design.k", "200.0", "within [design.k_min"),
+    # margins
+    ("[gait]\nmu_margin = 1.2\n", "gait.mu_margin", "1.2", "<= 1"),
+    ("[gait]\nnormal_force_min = -0.1\n", "gait.normal_force_min", "-0.1", ">= 0"),
+    ("[gait]\nclearance = false\nclearance_height = 0.02\n", "gait.clearance_height", "0.02",
+     "0 when gait.clearance = false"),
+    ("[actuators]\nuse_max = 0.0\n", "actuators.use_max", "0.0", "> 0"),
+    ("[gait]\nclearance_height = 0.02\n[transcription]\nmethod = \"hzd\"\nintervals = 10\n",
+     "gait.clearance_height", "0.02", "0 for method 'hzd'"),
 ])
 def test_bad_problem_file_exits_2_with_a_clear_message(tmp_path, capsys, text, key, value_text, allowed_text):
     path = write(tmp_path, text)

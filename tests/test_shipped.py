@@ -21,7 +21,7 @@ from spacegaits_ocp.terrain.files import load_terrain
 
 ROOT = Path(__file__).resolve().parent.parent
 #: What the package ships (the repository's own list, so a file that goes missing is noticed).
-PROBLEMS = ["biped_J1_k0", "biped_J1_kfree", "biped_J2_k0", "biped_J2_kfree", "biped_J3_k0", "biped_J3_kfree",
+PROBLEMS = ["biped_J1_k0", "biped_J1_kfree", "biped_J1_kfree_robust", "biped_J2_k0", "biped_J2_kfree", "biped_J3_k0", "biped_J3_kfree",
             "biped_hzd_J1_k0", "biped_hzd_J1_kfree", "biped_hzd_J2_k0", "biped_hzd_J2_kfree", "biped_hzd_J3_k0",
             "biped_hzd_J3_kfree", "biped_hzd_seed_J1_k0", "biped_hzd_seed_J1_kfree", "biped_hzd_seed_J2_k0",
             "biped_hzd_seed_J2_kfree", "biped_hzd_seed_J3_k0", "biped_hzd_seed_J3_kfree", "quadruped_coronal_pace",

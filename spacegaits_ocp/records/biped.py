@@ -173,6 +173,11 @@ def summary_dict(report: SolveResult) -> dict:
         },
         "solver": sol.solver.to_dict(),
         "checks": report.checks.to_dict(),
+        "margins": {"achieved": report.checks.details.get("margins"),
+                    "requested": {"gait.mu_margin": pr["gait"]["mu_margin"],
+                                  "gait.normal_force_min": pr["gait"]["normal_force_min"],
+                                  "gait.clearance_height": pr["gait"]["clearance_height"],
+                                  "actuators.use_max": pr["actuators"]["use_max"]}},
         "impact": {
             "impulse": sol.impulse,
             "lifted_foot_velocity": sol.lifted_foot_velocity,

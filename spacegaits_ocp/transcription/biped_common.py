@@ -24,6 +24,14 @@ def robot_parameters(problem: Problem) -> BipedParameters:
                            slope=math.radians(problem["environment"]["slope"]))
 
 
+def clearance_profile(height: float, s) -> np.ndarray:
+    """Least swing-foot height [m] at the normalised step times ``s`` = t / T (any shape):
+    ``height * 4 s (1 - s)``, zero at lift-off and touchdown and ``height`` at mid-step
+    (``gait.clearance_height``)."""
+    s = np.asarray(s, float)
+    return height * 4.0 * s * (1.0 - s)
+
+
 def random_stiffness(rng: np.random.Generator, design: dict) -> float:
     """A multistart's stiffness guess [N/m]: log-uniform in [max(k_min, 100), max(k_max, 100)] when
     ``design["k_mode"]`` is free (one draw of ``rng``), else the fixed ``design["k"]``."""

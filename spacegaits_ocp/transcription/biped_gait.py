@@ -39,6 +39,7 @@ from spacegaits_ocp.transcription.biped_common import (
     OBJECTIVE_SCALE,
     TORQUE_SCALE,
     GuessShape,
+    clearance_profile,
     random_stiffness,
     robot_parameters,
 )
@@ -106,8 +107,9 @@ class BipedGaitOCP:
         if gait["theta_increasing"]:
             x_lb[9] = 0.0
         tau, force = act["torque_max"], act["force_max"]
-        #: Bounds on |u1|, |u2| [N m] and |u3|, |u4| [N].
-        self.input_bound = u_b = np.array([tau, tau, force, force])
+        #: Bounds on |u1|, |u2| [N m] and |u3|, |u4| [N]: the fraction actuators.use_max of the limits.
+        self.input_bound = u_b = act["use_max"] * np.array([tau, tau, force, force])
+        margin = gait["mu_margin"]
         scales = GridScales(x=np.ones(10), xdot=np.r_[np.ones(5), np.full(5, 10.0)],
                             u=np.array([TORQUE_SCALE, TORQUE_SCALE, weight, weight]),
                             residual=np.r_[np.ones(5), np.full(5, weight)])
@@ -121,10 +123,14 @@ class BipedGaitOCP:
         def path_constraints(j, grid, pj):
             """At every collocation point and interval end (the rows of :meth:`_path_function`)."""
             g = path["g"] = grid.path_values
-            nlp.constraint("grf.unilateral", g[0, :], 0, np.inf, scale=weight)
-            nlp.constraint("grf.friction_cone", g[1:3, :], -np.inf, 0, scale=weight)
+            nlp.constraint("grf.unilateral", g[0, :], gait["normal_force_min"] * weight, np.inf, scale=weight)
+            # |F_x| <= margin mu F_y from the kernel's F_x -/+ mu F_y rows (the kernel keeps mu itself)
+            cone = g[1:3, :] if margin == 1.0 else g[1:3, :] + (1.0 - margin) * mu * ca.repmat(g[0, :], 2, 1)
+            nlp.constraint("grf.friction_cone", cone, -np.inf, 0, scale=weight)
             if gait["clearance"]:
-                nlp.constraint("swing_foot.clearance", g[3, :], 0, np.inf)
+                s = grid.path_point_fractions()
+                nlp.constraint("swing_foot.clearance", g[3, :], clearance_profile(gait["clearance_height"], s),
+                               np.inf)
             a = gait["torso_angle_max"]
             nlp.constraint("torso.angle", g[4, :], -a, a)
 
@@ -139,7 +145,8 @@ class BipedGaitOCP:
         lam = self.stride.transition_variables[0]["impulse"]
         lifted = self.stride.transition_outputs[0]["lifted_foot_velocity"]
         nlp.constraint("impulse.unilateral", lam[1], 0, np.inf, scale=par.total_mass)
-        nlp.constraint("impulse.friction_cone", ca.vertcat(lam[0] - mu * lam[1], -lam[0] - mu * lam[1]),
+        nlp.constraint("impulse.friction_cone", ca.vertcat(lam[0] - margin * mu * lam[1],
+                                                           -lam[0] - margin * mu * lam[1]),
                        -np.inf, 0, scale=par.total_mass)
         nlp.constraint("liftoff", lifted[1], gait["liftoff_velocity_min"], np.inf)
         kin = self.model.kinematics(x=xT, p=p)
@@ -176,8 +183,12 @@ class BipedGaitOCP:
             nlp.key_bound("gait.leg_deflection_max", block, -per_row(block, defl), per_row(block, defl), "m")
         U = f"{PHASE}.U"
         torque, force = np.array([1.0, 1.0, 0, 0]), np.array([0, 0, 1.0, 1.0])
-        nlp.key_bound("actuators.torque_max", U, -per_row(U, torque), per_row(U, torque), "N m")
-        nlp.key_bound("actuators.force_max", U, -per_row(U, force), per_row(U, force), "N")
+        act = self.problem["actuators"]
+        use = act["use_max"]
+        nlp.key_bound("actuators.torque_max", U, -use * per_row(U, torque), use * per_row(U, torque), "N m")
+        nlp.key_bound("actuators.force_max", U, -use * per_row(U, force), use * per_row(U, force), "N")
+        limits = np.array([act["torque_max"]] * 2 + [act["force_max"]] * 2)
+        nlp.key_bound("actuators.use_max", U, -per_row(U, limits), per_row(U, limits), "-")
         nlp.key_bound("gait.step_time_min", "T", 1.0, 0.0, "s")
         nlp.key_bound("gait.step_time_max", "T", 0.0, 1.0, "s")
         if self.k_free:
@@ -188,8 +199,19 @@ class BipedGaitOCP:
         nlp.key_bound("gait.touchdown_velocity_min", "touchdown.velocity", 0.0, -1.0, "m/s")
         nlp.key_expression("gait.speed_min", "speed.min", -T, "m/s")
         nlp.key_expression("gait.speed_max", "speed.max", T, "m/s")
-        nlp.key_expression("robot.friction", "grf.friction_cone", ca.vec(ca.vertcat(-Fy, -Fy)), "-")
-        nlp.key_expression("robot.friction", "impulse.friction_cone", ca.vertcat(-impulse[1], -impulse[1]), "-")
+        gait, mu = self.problem["gait"], self.params.friction
+        m = gait["mu_margin"]
+        nlp.key_expression("robot.friction", "grf.friction_cone", ca.vec(ca.vertcat(-m * Fy, -m * Fy)), "-")
+        nlp.key_expression("robot.friction", "impulse.friction_cone", ca.vertcat(-m * impulse[1], -m * impulse[1]),
+                           "-")
+        nlp.key_expression("gait.mu_margin", "grf.friction_cone", ca.vec(ca.vertcat(-mu * Fy, -mu * Fy)), "-")
+        nlp.key_expression("gait.mu_margin", "impulse.friction_cone",
+                           ca.vertcat(-mu * impulse[1], -mu * impulse[1]), "-")
+        weight = self.params.total_mass * self.params.gravity
+        nlp.key_bound("gait.normal_force_min", "grf.unilateral", weight, 0.0, "-")
+        if gait["clearance"]:
+            nlp.key_bound("gait.clearance_height", "swing_foot.clearance",
+                          clearance_profile(1.0, self.grid.path_point_fractions()), 0.0, "m")
 
     def _path_function(self) -> ca.Function:
         """``path(x, xdot, u, p) -> [F_y, F_x - mu F_y, -F_x - mu F_y, y_swing, phi_T]``."""

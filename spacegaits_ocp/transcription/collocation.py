@@ -412,6 +412,13 @@ class PhaseGrid:
         tc = (edges[:-1, None] + h[:, None] * self.scheme.tau[None, 1:]).ravel()
         return {"mesh": edges, "collocation": tc}
 
+    def path_point_fractions(self) -> np.ndarray:
+        """(npts N,) normalised time t / T of each column of :attr:`path_values`: per interval its
+        d collocation points, then its start (then, Legendre, its end)."""
+        start = np.r_[0.0, np.cumsum(self.fractions)[:-1]]
+        taus = np.r_[self.scheme.tau[1:], 0.0, [] if self.scheme.end_is_collocated else [1.0]]
+        return (start[:, None] + np.outer(self.fractions, taus)).ravel()
+
 
 #: How many interval Functions :func:`_interval_kernel` keeps.
 KERNEL_CACHE_SIZE = 16

@@ -350,7 +350,8 @@ class BipedHZDOCP:
         nlp.constraint("touchdown.height", swing[1], 0, 0)
         nlp.constraint("touchdown.velocity", swing_v[1], -np.inf, -gait["touchdown_velocity_min"])
         nlp.constraint("impulse.unilateral", lam[1], 0, np.inf)
-        nlp.constraint("impulse.friction_cone", ca.vertcat(lam[0] - mu * lam[1], -lam[0] - mu * lam[1]),
+        mm = gait["mu_margin"] * mu
+        nlp.constraint("impulse.friction_cone", ca.vertcat(lam[0] - mm * lam[1], -lam[0] - mm * lam[1]),
                        -np.inf, 0)
         nlp.constraint("liftoff", lifted_y, gait["liftoff_velocity_min"], np.inf)
 
@@ -364,12 +365,12 @@ class BipedHZDOCP:
 
         # Path constraints at the nodes.
         N1 = n + 1
-        nlp.constraint("grf.unilateral", Fy, 0, np.inf, scale=weight)
-        nlp.constraint("grf.friction_cone", ca.vertcat(Fx - mu * Fy, -Fx - mu * Fy), -np.inf, 0, scale=weight)
+        nlp.constraint("grf.unilateral", Fy, gait["normal_force_min"] * weight, np.inf, scale=weight)
+        nlp.constraint("grf.friction_cone", ca.vertcat(Fx - mm * Fy, -Fx - mm * Fy), -np.inf, 0, scale=weight)
         if gait["clearance"]:
             nlp.constraint("swing_foot.clearance", y_swing[:, 1:n], 0, np.inf)
         tau, force = act["torque_max"], act["force_max"]
-        u_b = np.array([tau, tau, force, force])
+        u_b = act["use_max"] * np.array([tau, tau, force, force])
         nlp.constraint("actuators", U, np.tile(-u_b, N1), np.tile(u_b, N1),
                        scale=np.array([TORQUE_SCALE, TORQUE_SCALE, weight, weight]))
         nlp.constraint("leg_deflection", X[2:4, :], -defl, defl)
@@ -449,8 +450,14 @@ class BipedHZDOCP:
         nlp = self.nlp
         torque = np.tile([1.0, 1.0, 0.0, 0.0], nodes)
         force = np.tile([0.0, 0.0, 1.0, 1.0], nodes)
-        nlp.key_bound("actuators.torque_max", "actuators", -torque, torque, "N m")
-        nlp.key_bound("actuators.force_max", "actuators", -force, force, "N")
+        act, gait, mu = self.problem["actuators"], self.problem["gait"], self.params.friction
+        use, m = act["use_max"], gait["mu_margin"]
+        nlp.key_bound("actuators.torque_max", "actuators", -use * torque, use * torque, "N m")
+        nlp.key_bound("actuators.force_max", "actuators", -use * force, use * force, "N")
+        limits = act["torque_max"] * torque + act["force_max"] * force
+        nlp.key_bound("actuators.use_max", "actuators", -limits, limits, "-")
+        nlp.key_bound("gait.normal_force_min", "grf.unilateral", self.params.total_mass * self.params.gravity, 0.0,
+                      "-")
         nlp.key_bound("gait.leg_deflection_max", "leg_deflection", -1.0, 1.0, "m")
         nlp.key_bound("gait.torso_angle_max", "torso.angle", -1.0, 1.0, "rad")
         nlp.key_bound("gait.step_time_min", "step_time", 1.0, 0.0, "s")
@@ -463,8 +470,12 @@ class BipedHZDOCP:
             nlp.key_bound("design.k_max", "k", 0.0, 1.0, "N/m")
         nlp.key_expression("gait.speed_min", "speed.min", -T, "m/s")
         nlp.key_expression("gait.speed_max", "speed.max", T, "m/s")
-        nlp.key_expression("robot.friction", "grf.friction_cone", ca.vec(ca.vertcat(-Fy, -Fy)), "-")
-        nlp.key_expression("robot.friction", "impulse.friction_cone", ca.vertcat(-impulse[1], -impulse[1]), "-")
+        nlp.key_expression("robot.friction", "grf.friction_cone", ca.vec(ca.vertcat(-m * Fy, -m * Fy)), "-")
+        nlp.key_expression("robot.friction", "impulse.friction_cone", ca.vertcat(-m * impulse[1], -m * impulse[1]),
+                           "-")
+        nlp.key_expression("gait.mu_margin", "grf.friction_cone", ca.vec(ca.vertcat(-mu * Fy, -mu * Fy)), "-")
+        nlp.key_expression("gait.mu_margin", "impulse.friction_cone",
+                           ca.vertcat(-mu * impulse[1], -mu * impulse[1]), "-")
 
     # ----------------------------------------------------------- numbers out
     def values(self, w: np.ndarray) -> dict:
@@ -593,6 +604,10 @@ def validate(problem: Problem) -> None:
     if not problem["gait"]["theta_increasing"]:
         raise InputError(src, "gait.theta_increasing", False,
                          "true for method 'hzd' (theta is the phase variable of the virtual constraints)")
+    if problem["gait"]["clearance_height"] > 0.0:
+        raise InputError(src, "gait.clearance_height", problem["gait"]["clearance_height"],
+                         "0 for method 'hzd' (its nodes are placed along theta, not in time; use method "
+                         "'collocation')")
     if problem["transcription"]["intervals"] < 8:
         raise InputError(src, "transcription.intervals", problem["transcription"]["intervals"],
                          ">= 8 for method 'hzd' (Chebyshev-Lobatto quadrature intervals along theta)")

@@ -151,7 +151,9 @@ class BipedCollocation(BipedBackend):
         return extract(ocp, res, info)
 
     def check(self, problem, solution) -> CheckReport:
-        return check_solution(solution, problem["checks"], problem["gait"]["clearance"])
+        gait, act = problem["gait"], problem["actuators"]
+        limits = np.array([act["torque_max"]] * 2 + [act["force_max"]] * 2)
+        return check_solution(solution, problem["checks"], gait["clearance"], gait["clearance_height"], limits)
 
     def refine(self, problem, solution, report):
         chk = problem["checks"]

@@ -1,6 +1,6 @@
 """Physical checks of a solved biped gait (free collocation), each with its value and tolerance.
 
-- ``reintegration``: an independent high-accuracy integration (scipy DOP853) of
+- ``reintegration``: an independent high-accuracy integration (CVODES) of
   the stance with the same piecewise-constant inputs agrees with the collocated
   states (max abs error over mesh and collocation points).
 - ``dense_grf_unilateral``, ``dense_friction_cone``, ``dense_clearance``: the path
@@ -14,6 +14,11 @@
   former stance foot lifts off.
 - ``passive_energy``: with u = 0 the stance conserves T + V from the gait's
   initial state for the step time (relative drift).
+
+Beside the checks, :func:`margins` measures on the same dense grid how far the gait stays from
+the limits (friction use, least normal force, clearance, actuator use); ``summary.json`` reports
+them as ``margins`` beside the problem file's requested ``gait.mu_margin``, ``gait.normal_force_min``,
+``gait.clearance_height`` and ``actuators.use_max``.
 """
 
 from __future__ import annotations
@@ -22,10 +27,12 @@ import numpy as np
 
 from spacegaits_ocp.simulate.reintegrate import integrate_passive, reintegrate
 from spacegaits_ocp.solve.result import Check, CheckReport
+from spacegaits_ocp.transcription.biped_common import clearance_profile
 from spacegaits_ocp.transcription.solution import Solution
 
 
-def check_solution(sol: Solution, tolerances: dict, clearance: bool) -> CheckReport:
+def check_solution(sol: Solution, tolerances: dict, clearance: bool, clearance_height: float = 0.0,
+                   input_limits: np.ndarray | None = None) -> CheckReport:
     """Run every check on a solved biped gait.
 
     Parameters
@@ -35,6 +42,11 @@ def check_solution(sol: Solution, tolerances: dict, clearance: bool) -> CheckRep
         The problem's ``[checks]`` table.
     clearance : bool
         Whether the swing foot must stay above the ground inside the step.
+    clearance_height : float
+        ``gait.clearance_height`` [m] (for :func:`margins`).
+    input_limits : numpy.ndarray, optional
+        (4,) the actuator limits [N m, N m, N, N] (``actuators.torque_max``, ``force_max``), for
+        :func:`margins`' actuator use; None leaves it out.
     """
     model, p, par = sol.model, sol.p, sol.params
     stance = model.stance
@@ -83,7 +95,55 @@ def check_solution(sol: Solution, tolerances: dict, clearance: bool) -> CheckRep
                                  "max |solved - explicit map| (state, impulse)")
     checks.update(impulse_checks(sol))
     checks["passive_energy"] = passive_energy_check(sol, tolerances["energy_tolerance"])
-    return CheckReport(checks=checks, refinement={"reintegration": reint, "interval_violation": interval_violation})
+    found = margins(sol, reint.t_dense, out, clearance_height if clearance else None, input_limits)
+    return CheckReport(checks=checks, refinement={"reintegration": reint, "interval_violation": interval_violation},
+                       details={"margins": found})
+
+
+def margins(sol: Solution, t_dense: np.ndarray, out: dict, clearance_height: float | None,
+            input_limits: np.ndarray | None) -> dict:
+    """How far the gait stays from its limits, on the dense grid of the re-integration.
+
+    Parameters
+    ----------
+    sol : Solution
+    t_dense : numpy.ndarray
+        (n,) dense times [s].
+    out : dict
+        The stance outputs on that grid (``grf`` (2, n), ``swing_foot`` (2, n), ...).
+    clearance_height : float or None
+        The clearance profile's height [m] (None: no clearance constraint).
+    input_limits : numpy.ndarray or None
+        (4,) actuator limits.
+
+    Returns
+    -------
+    dict
+        ``friction_use`` max |F_x| / (mu F_y) over the step (where F_y > 0; the gait asks for at
+        most ``gait.mu_margin``), ``impulse_friction_use`` |L_x| / (mu L_y), ``normal_force_min``
+        min F_y / (m g), ``clearance_above_profile_min`` [m] min of y_swing - h 4 s (1 - s) strictly
+        inside the step, ``swing_foot_height_max`` [m], and ``actuator_use`` max |u_i| / limit_i
+        (the gait asks for at most ``actuators.use_max``).
+    """
+    par = sol.params
+    mu = par.friction
+    Fx, Fy = out["grf"]
+    loaded = Fy > 0
+    found = {
+        "friction_use": float(np.max(np.abs(Fx[loaded]) / (mu * Fy[loaded]))) if np.any(loaded) else None,
+        "impulse_friction_use": float(abs(sol.impulse[0]) / (mu * sol.impulse[1])) if sol.impulse[1] > 0 else None,
+        "normal_force_min": float(Fy.min() / (par.total_mass * par.gravity)),
+        "swing_foot_height_max": float(out["swing_foot"][1].max()),
+    }
+    if clearance_height is not None:
+        T = sol.mesh_times[-1] - sol.mesh_times[0]
+        s = (t_dense - sol.mesh_times[0]) / T
+        inside = (s > 0.0) & (s < 1.0)
+        gap = out["swing_foot"][1] - clearance_profile(clearance_height, s)
+        found["clearance_above_profile_min"] = float(gap[inside].min()) if np.any(inside) else None
+    if input_limits is not None:
+        found["actuator_use"] = float(np.max(np.abs(sol.U) / np.asarray(input_limits, float)[:, None]))
+    return found
 
 
 def impact_momentum_check(sol: Solution, tolerance: float) -> Check:
