@@ -1,7 +1,5 @@
 """``python -m spacegaits_ocp`` runs the ``spacegaits`` command line."""
 
-import sys
+from spacegaits_ocp.cli import run
 
-from spacegaits_ocp.cli import main
-
-sys.exit(main())
+run()

@@ -8,6 +8,7 @@ written; the message names the file, the key, the value and what is allowed).
 from __future__ import annotations
 
 import argparse
+import atexit
 import importlib
 import os
 import sys
@@ -70,5 +71,29 @@ def main(argv: list[str] | None = None) -> int:
         return 0
 
 
+def run() -> None:
+    """The ``spacegaits`` command (and ``python -m spacegaits_ocp``): :func:`main`, then the end of
+    the process without the interpreter's module-by-module teardown.  Freeing the CasADi graphs,
+    solvers and loaded kernels one object at a time costs a noticeable share of a short solve;
+    the exit handlers (process pools, temporary directories) run and the output streams are
+    flushed first, so nothing a command wrote is lost.  An exception still ends the process as
+    Python does (a traceback, exit code 1)."""
+    try:
+        code = main()
+    except SystemExit as stop:  # argparse's --help and usage errors
+        code = stop.code
+    if not isinstance(code, int):
+        if code is not None:
+            sys.stderr.write(f"{code}\n")
+        code = 0 if code is None else 1
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (BrokenPipeError, ValueError):
+            pass
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()
