@@ -121,6 +121,27 @@ def test_compare_starts_each_case_from_the_finished_optima_of_its_stiffness():
     assert seen[("J2", "free")] == ("J1_free", ["J3_free", "J2_zero"])
 
 
+def test_compare_takes_each_case_from_the_file_that_states_it():
+    """Several files: each is the (cost, k = 0 / k free) case it states, as it stands; a file of
+    another robot, a second file of one case or a file with k fixed elsewhere than 0 is refused,
+    naming the file and the key."""
+    from spacegaits_ocp.errors import InputError
+    from spacegaits_ocp.experiments.compare import case_files, case_of
+
+    names = [f"biped_{c}_{k}" for c in ("J1", "J2", "J3") for k in ("k0", "kfree")]
+    files = case_files([load(PROBLEM_DIR / f"{n}.toml") for n in names])
+    assert {case: prob.name for case, prob in files.items()} == {
+        (c, "zero" if k == "k0" else "free"): f"biped_{c}_{k}" for c in ("J1", "J2", "J3") for k in ("k0", "kfree")}
+    assert files[("J2", "free")]["transcription"]["presolve"] == 6  # the J2 file's own ladder
+    j1 = load(PROBLEM_DIR / "biped_J1_kfree.toml")
+    with pytest.raises(InputError, match="design.k"):
+        case_of(j1.with_changes({"design.k_mode": "fixed", "design.k": 3000.0}))
+    with pytest.raises(InputError, match="one file per case"):
+        case_files([j1, j1])
+    with pytest.raises(InputError, match=r"\[robot\]"):
+        case_files([j1, load(PROBLEM_DIR / "biped_J2_kfree.toml").with_changes({"robot.hip_mass": 20.0})])
+
+
 def test_inverse_dynamics_inputs_recover_the_inputs_that_made_the_accelerations():
     """On states with accelerations from the stance dynamics under known piecewise-constant
     inputs, the guess's least squares returns those inputs; outside the bounds it clips."""

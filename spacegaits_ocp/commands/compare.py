@@ -1,7 +1,9 @@
-"""``spacegaits compare PROBLEM.toml``: the seed's Table II for a problem.
+"""``spacegaits compare PROBLEM.toml [PROBLEM.toml ...]``: the seed's Table II for a problem.
 
 Each cost at k = 0 and with k free; every optimum evaluated on every cost; ratios;
-k_opt.  Writes DIR (default ``results/<model>/``): ``comparison.csv``,
+k_opt.  With one file, every case is that file with the cost and the k mode changed; with
+several (one robot), each file is the case it states (its cost; k = 0 or k free) as it stands,
+and a case no file states is the first file changed.  Writes DIR (default ``results/<model>/``): ``comparison.csv``,
 ``comparison.md``, ``comparison.png`` and one result directory per case (two figures each;
 ``--plots all`` for every one).
 Exit code 0 when every case succeeded and passed its checks, 1 otherwise.
@@ -32,8 +34,9 @@ def _list(text: str, allowed: tuple[str, ...], option: str) -> tuple[str, ...]:
 def register(subparsers) -> None:
     parser = subparsers.add_parser("compare", help="Table II: each cost at k = 0 and k free",
                                    description=__doc__.splitlines()[0])
-    parser.add_argument("problem", metavar="PROBLEM",
-                        help="a problem file, or the name of a shipped problem (see spacegaits list)")
+    parser.add_argument("problem", metavar="PROBLEM", nargs="+",
+                        help="a problem file, or the name of a shipped problem (see spacegaits list); several: "
+                             "each is the case it states (its cost, k = 0 or k free)")
     parser.add_argument("--costs", default="J1,J2,J3", help="costs to optimise (default J1,J2,J3)")
     parser.add_argument("--stiffness", default="zero,free", help="stiffness cases (default zero,free)")
     parser.add_argument("--out", metavar="DIR", default=None, help="output directory (default results/<model>/)")
@@ -45,18 +48,21 @@ def run(args) -> int:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     costs = _list(args.costs, COSTS, "--costs")
     stiffness = _list(args.stiffness, STIFFNESS, "--stiffness")
-    base = problem_file.load(resolve_problem(args.problem))
+    problems = [problem_file.load(resolve_problem(arg)) for arg in args.problem]
+    base = problems[0]
     if base.model != "biped":  # the quadruped's Table 4: spacegaits table4
-        raise InputError(args.problem, "model", base.model, "'biped' (compare runs the biped's k = 0 / k free "
+        raise InputError(args.problem[0], "model", base.model, "'biped' (compare runs the biped's k = 0 / k free "
                          "table; for the quadruped's Table 4 run spacegaits table4)")
     # imported here: keeps `spacegaits --help` and the other sub-commands from loading the experiments
-    from spacegaits_ocp.experiments.compare import run_comparison
+    from spacegaits_ocp.experiments.compare import case_files, run_comparison
     from spacegaits_ocp.solve import default_progress
+
+    files = case_files(problems) if len(problems) > 1 else {}
 
     out = Path(args.out) if args.out else Path("results") / base.model
     cases = run_comparison(base, out, costs=costs, stiffness=stiffness, starts=args.starts,
                            workers=args.workers, seed=args.seed, plots=args.plots,
-                           progress=default_progress)
+                           progress=default_progress, files=files)
     for c in cases:
         r = c.row
         print(f"{c.cost} k {c.stiffness}: {'ok' if r['success'] else 'FAILED'}; J1 = {r['J1']:.5g}, "

@@ -7,7 +7,8 @@ Run::
 For each cost J1, J2, J3 and k = 0 / k free it
 
 1. reads the free-collocation optimum ``RESULTS/<cost>_<k0|kfree>/`` (written by
-   ``spacegaits compare problems/biped_J3_kfree.toml --out results/biped``),
+   ``spacegaits compare problems/biped_J{1,2,3}_k0.toml problems/biped_J{1,2,3}_kfree.toml
+   --out results/biped``),
 2. solves the shipped ``biped_hzd_<cost>_<k0|kfree>`` into ``RESULTS/hzd_<cost>_<k>/``
    (summary.json, trajectory.csv, the default two figures),
 3. simulates both in closed loop (:mod:`spacegaits_ocp.simulate.biped_closed_loop`; the

@@ -39,7 +39,8 @@ def run(part: str, results: Path = Path("results/biped"), workers: int = 1, solv
         return run_fig2_hzd(results, workers=workers, solve=solve, progress=progress)
     if not known_optima(results):
         raise InputError(str(results), "comparison.csv", "missing", "a directory with the results of "
-                         "`spacegaits compare problems/biped_J3_kfree.toml --out DIR` (--results DIR)")
+                         "`spacegaits compare problems/biped_J{1,2,3}_k0.toml problems/biped_J{1,2,3}_kfree.toml --out DIR` "
+                         "(--results DIR)")
     if part == "fig2":
         return run_fig2(results, workers=workers, solve=solve, progress=progress)
     if part == "gamma":
