@@ -167,7 +167,7 @@ def test_the_certificate_is_in_summary_json(tmp_path):
         "gait.leg_deflection_max", "actuators.torque_max", "actuators.force_max", "gait.step_time_min",
         "gait.step_time_max", "design.k_min", "design.k_max", "gait.torso_angle_max", "gait.liftoff_velocity_min",
         "gait.touchdown_velocity_min", "gait.speed_min", "gait.speed_max", "robot.friction",
-        "transcription.stability_margin"}
+        "transcription.stability_margin", "gait.mu_margin", "gait.normal_force_min", "actuators.use_max"}
 
 
 def test_multipliers_give_the_cost_change_per_unit_of_a_bound():
@@ -184,9 +184,13 @@ def test_multipliers_give_the_cost_change_per_unit_of_a_bound():
         table, sub = key.split(".")
         v = prob[table][sub]
         h = 1e-4 * max(abs(v), 1e-2)
+        # a margin at its default 0 (gait.clearance_height, gait.normal_force_min) can only grow:
+        # a forward difference there, a central one elsewhere
+        steps = (1, 0) if v == 0.0 else (1, -1)
         J = [local_solve(prob.with_changes({key: v + s * h}), starts=0, workers=1, also_from=[base.solution],
-                         progress=None, refine=False).nlp_result.f for s in (1, -1)]
-        assert e["d_cost_d_value"] == pytest.approx((J[0] - J[1]) / (2 * h), rel=1e-3, abs=1e-6 * base.cost), key
+                         progress=None, refine=False).nlp_result.f for s in steps]
+        fd = (J[0] - J[1]) / ((steps[0] - steps[1]) * h)
+        assert e["d_cost_d_value"] == pytest.approx(fd, rel=1e-3, abs=1e-6 * base.cost), key
         checked += 1
     assert checked >= 2
 
