@@ -217,8 +217,8 @@ def _fmt(v, digits=4) -> str:
 
 def comparison_markdown(base: Problem, cases: list[Case]) -> str:
     by = {(c.cost, c.stiffness): c.row for c in cases}
-    sources = list(dict.fromkeys(str(c.report.problem.path or base.path or base.name) for c in cases
-                                 if c.report.problem.path)) or [str(base.path or base.name)]
+    sources = list(dict.fromkeys(str(c.report.problem.path) for c in cases if c.report.problem.path)) \
+        or [str(base.path or base.name)]
     lines = [
         f"# Table II for `{base.name}`",
         "",

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 from spacegaits_ocp.models.biped import BipedParameters
@@ -30,6 +31,17 @@ def clearance_profile(height: float, s) -> np.ndarray:
     (``gait.clearance_height``)."""
     s = np.asarray(s, float)
     return height * 4.0 * s * (1.0 - s)
+
+
+def declare_friction_keys(nlp, Fy, impulse, friction: float, mu_margin: float) -> None:
+    """Record, for the multipliers in the file's terms, how ``robot.friction`` and
+    ``gait.mu_margin`` enter the constraint groups ``grf.friction_cone`` (rows
+    ``+-F_x - mu_margin mu F_y``, F_y the stance normal force at each point) and
+    ``impulse.friction_cone`` (``+-L_x - mu_margin mu L_y``, ``impulse`` = (L_x, L_y)).  Shared by
+    the free-collocation and HZD transcriptions."""
+    for key, factor in (("robot.friction", mu_margin), ("gait.mu_margin", friction)):
+        nlp.key_expression(key, "grf.friction_cone", ca.vec(ca.vertcat(-factor * Fy, -factor * Fy)), "-")
+        nlp.key_expression(key, "impulse.friction_cone", ca.vertcat(-factor * impulse[1], -factor * impulse[1]), "-")
 
 
 def random_stiffness(rng: np.random.Generator, design: dict) -> float:

@@ -40,6 +40,7 @@ from spacegaits_ocp.transcription.biped_common import (
     TORQUE_SCALE,
     GuessShape,
     clearance_profile,
+    declare_friction_keys,
     random_stiffness,
     robot_parameters,
 )
@@ -199,16 +200,9 @@ class BipedGaitOCP:
         nlp.key_bound("gait.touchdown_velocity_min", "touchdown.velocity", 0.0, -1.0, "m/s")
         nlp.key_expression("gait.speed_min", "speed.min", -T, "m/s")
         nlp.key_expression("gait.speed_max", "speed.max", T, "m/s")
-        gait, mu = self.problem["gait"], self.params.friction
-        m = gait["mu_margin"]
-        nlp.key_expression("robot.friction", "grf.friction_cone", ca.vec(ca.vertcat(-m * Fy, -m * Fy)), "-")
-        nlp.key_expression("robot.friction", "impulse.friction_cone", ca.vertcat(-m * impulse[1], -m * impulse[1]),
-                           "-")
-        nlp.key_expression("gait.mu_margin", "grf.friction_cone", ca.vec(ca.vertcat(-mu * Fy, -mu * Fy)), "-")
-        nlp.key_expression("gait.mu_margin", "impulse.friction_cone",
-                           ca.vertcat(-mu * impulse[1], -mu * impulse[1]), "-")
-        weight = self.params.total_mass * self.params.gravity
-        nlp.key_bound("gait.normal_force_min", "grf.unilateral", weight, 0.0, "-")
+        gait, par = self.problem["gait"], self.params
+        declare_friction_keys(nlp, Fy, impulse, par.friction, gait["mu_margin"])
+        nlp.key_bound("gait.normal_force_min", "grf.unilateral", par.total_mass * par.gravity, 0.0, "-")
         if gait["clearance"]:
             nlp.key_bound("gait.clearance_height", "swing_foot.clearance",
                           clearance_profile(1.0, self.grid.path_point_fractions()), 0.0, "m")

@@ -87,6 +87,7 @@ from spacegaits_ocp.transcription.biped_common import (
     OBJECTIVE_SCALE,
     TORQUE_SCALE,
     GuessShape,
+    declare_friction_keys,
     random_stiffness,
     robot_parameters,
 )
@@ -450,14 +451,13 @@ class BipedHZDOCP:
         nlp = self.nlp
         torque = np.tile([1.0, 1.0, 0.0, 0.0], nodes)
         force = np.tile([0.0, 0.0, 1.0, 1.0], nodes)
-        act, gait, mu = self.problem["actuators"], self.problem["gait"], self.params.friction
-        use, m = act["use_max"], gait["mu_margin"]
+        act, par = self.problem["actuators"], self.params
+        use = act["use_max"]
         nlp.key_bound("actuators.torque_max", "actuators", -use * torque, use * torque, "N m")
         nlp.key_bound("actuators.force_max", "actuators", -use * force, use * force, "N")
         limits = act["torque_max"] * torque + act["force_max"] * force
         nlp.key_bound("actuators.use_max", "actuators", -limits, limits, "-")
-        nlp.key_bound("gait.normal_force_min", "grf.unilateral", self.params.total_mass * self.params.gravity, 0.0,
-                      "-")
+        nlp.key_bound("gait.normal_force_min", "grf.unilateral", par.total_mass * par.gravity, 0.0, "-")
         nlp.key_bound("gait.leg_deflection_max", "leg_deflection", -1.0, 1.0, "m")
         nlp.key_bound("gait.torso_angle_max", "torso.angle", -1.0, 1.0, "rad")
         nlp.key_bound("gait.step_time_min", "step_time", 1.0, 0.0, "s")
@@ -470,12 +470,7 @@ class BipedHZDOCP:
             nlp.key_bound("design.k_max", "k", 0.0, 1.0, "N/m")
         nlp.key_expression("gait.speed_min", "speed.min", -T, "m/s")
         nlp.key_expression("gait.speed_max", "speed.max", T, "m/s")
-        nlp.key_expression("robot.friction", "grf.friction_cone", ca.vec(ca.vertcat(-m * Fy, -m * Fy)), "-")
-        nlp.key_expression("robot.friction", "impulse.friction_cone", ca.vertcat(-m * impulse[1], -m * impulse[1]),
-                           "-")
-        nlp.key_expression("gait.mu_margin", "grf.friction_cone", ca.vec(ca.vertcat(-mu * Fy, -mu * Fy)), "-")
-        nlp.key_expression("gait.mu_margin", "impulse.friction_cone",
-                           ca.vertcat(-mu * impulse[1], -mu * impulse[1]), "-")
+        declare_friction_keys(nlp, Fy, impulse, par.friction, self.problem["gait"]["mu_margin"])
 
     # ----------------------------------------------------------- numbers out
     def values(self, w: np.ndarray) -> dict:
