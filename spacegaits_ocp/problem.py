@@ -527,6 +527,18 @@ def _quadruped_schema(model: str) -> dict[str, dict[str, Key]]:
             "symmetric": Key(bool, False, doc="equal durations of phase j and j + n/2 (mirrored half "
                              "strides, e.g. a symmetrical pace)"),
             "escape_limit": Key(bool, False, doc="take-off speed |v_CoM| <= the body's escape velocity"),
+            "mu_margin": Key(float, 1.0, "-", "friction margin: every stance foot's ground force uses at most "
+                             "mu_margin * mu of the friction cone", lo=0.0, lo_open=True, hi=1.0),
+            "normal_force_min": Key(float, 0.0, "-", "least normal ground force on each stance foot inside its "
+                                    "stance (see normal_force_edge), as a fraction of the weight m_t g",
+                                    lo=0.0, hi=5.0),
+            "normal_force_edge": Key(float, 0.2, "-", "fraction of a contact phase next to the leg's "
+                                     "touchdown and next to its lift-off (where the leg force must go to zero) "
+                                     "left out of normal_force_min",
+                                     lo=0.0, hi=0.45),
+            "clearance_height": Key(float, 0.0, "m", "with gait.clearance: an airborne foot stays at or above "
+                                    "clearance_height * 4 s (1 - s) above the terrain, s the fraction of its "
+                                    "swing (lift-off to touchdown) elapsed", lo=0.0),
         },
         "environment": {
             "body": Key(str, "Earth", doc="celestial body (spacegaits bodies; any case)"),
@@ -545,6 +557,8 @@ def _quadruped_schema(model: str) -> dict[str, dict[str, Key]]:
         },
         "actuators": {
             "torque_max": Key(float, 30.0, "N m", "bound on |tau| of each hip", lo=0.0, lo_open=True),
+            "use_max": Key(float, 1.0, "-", "fraction of the limit the gait may use: |tau| <= use_max * "
+                           "torque_max", lo=0.0, lo_open=True, hi=1.0),
             "passive": Key(bool, False, doc="tau = 0 (a passive gait; the cost is then 0)"),
         },
         "transcription": {
@@ -612,6 +626,9 @@ def _check_quadruped(source: str, values: dict, model: str) -> None:
         raise InputError(source, "gait.apex_height", g["apex_height"],
                          f"within l0 + [gait.apex_above_l0_min, gait.apex_above_l0_max] = [{lo:g}, {hi:g}] m, "
                          "or \"free\"")
+    if g["clearance_height"] > 0.0 and not g["clearance"]:
+        raise InputError(source, "gait.clearance_height", g["clearance_height"],
+                         "0 when gait.clearance = false (a clearance height needs the clearance constraint)")
     tr = values["transcription"]
     largest = max(tr["intervals"], tr["flight_intervals"] or 0)
     if values["checks"]["max_intervals"] < largest:

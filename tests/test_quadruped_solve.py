@@ -64,7 +64,8 @@ def test_every_required_problem_is_shipped():
     names = {p.stem for p in SHIPPED}
     for required in ("quadruped_earth_design", "quadruped_mars_design", "quadruped_moon_pronk",
                      "quadruped_moon_bound", "quadruped_itokawa_hop", "quadruped_slope10_bound",
-                     "quadruped_coronal_pace", "quadruped_passive_bound"):
+                     "quadruped_coronal_pace", "quadruped_passive_bound", "quadruped_earth_bound_robust",
+                     "quadruped_mars_bound_robust"):
         assert required in names
 
 
@@ -85,6 +86,32 @@ def test_shipped_problem_converges_and_passes_every_check(solved, name):
         assert key in s
     assert set(s["costs"]) == {"seed", "J1", "J2", "J3"}
     assert s["solver"]["starts"] == 1 and s["solver"]["iterations"] > 0
+
+
+@pytest.mark.parametrize("name", ["quadruped_earth_bound_robust", "quadruped_mars_bound_robust"])
+def test_the_robust_files_keep_their_margins_on_the_dense_grid(solved, name):
+    """The robust bounds: friction use, least normal force inside the stance window, clearance
+    above its profile and actuator use, measured on the dense re-integrated grid, honour the
+    file's margins (to the checks' force tolerance between the collocation points), and
+    summary.json reports them beside the requested values.  The nominal Earth bound (same
+    design) uses more of the friction cone and costs less."""
+    outcome, _ = solved(name)
+    assert outcome.success, outcome.summary["reason"]
+    prob = problem_file.load(ROOT / "problems" / f"{name}.toml")
+    gait, act = prob["gait"], prob["actuators"]
+    got, asked = outcome.summary["margins"]["achieved"], outcome.summary["margins"]["requested"]
+    assert asked == {"gait.mu_margin": gait["mu_margin"], "gait.normal_force_min": gait["normal_force_min"],
+                     "gait.normal_force_edge": gait["normal_force_edge"],
+                     "gait.clearance_height": gait["clearance_height"], "actuators.use_max": act["use_max"]}
+    assert gait["mu_margin"] < 1 and gait["normal_force_min"] > 0 and gait["clearance_height"] > 0
+    assert got["friction_use"] <= gait["mu_margin"] + 1e-3
+    assert got["normal_force_min"] >= gait["normal_force_min"] - 1e-3
+    assert got["clearance_above_profile_min"] >= -1e-3 * prob["design"]["l0"]
+    assert got["actuator_use"] <= act["use_max"] + 1e-9
+    if name == "quadruped_earth_bound_robust":
+        nominal = solved("quadruped_earth_bound_fixed")[0].summary
+        assert nominal["margins"]["achieved"]["friction_use"] > gait["mu_margin"] + 0.1
+        assert outcome.summary["costs"]["seed"] >= nominal["costs"]["seed"]
 
 
 def test_passive_bound_is_found_at_zero_cost_and_conserves_energy(solved):

@@ -170,29 +170,44 @@ def test_the_certificate_is_in_summary_json(tmp_path):
         "transcription.stability_margin", "gait.mu_margin", "gait.normal_force_min", "actuators.use_max"}
 
 
-def test_multipliers_give_the_cost_change_per_unit_of_a_bound():
+#: Problems whose multipliers are checked against finite differences: (shipped file, changes, the
+#: keys checked (None: every active one but robot.friction), at least how many).  The quadruped
+#: case tightens the robust Earth bound's torque and normal-force margins until they hold the
+#: optimum, and checks the margins' keys (the others are the biped's kind of bound).
+MULTIPLIER_CASES = {
+    "biped": ("biped_J1_k0", {"transcription.intervals": 12, "transcription.presolve": 0,
+                              "transcription.degree": 3}, None, 2),
+    "quadruped": ("quadruped_earth_bound_robust", {"transcription.intervals": 6, "gait.normal_force_min": 1.2,
+                                                   "actuators.use_max": 0.3, "solver.compile": "never"},
+                  {"gait.mu_margin", "robot.friction", "gait.normal_force_min", "actuators.use_max"}, 4),
+}
+
+
+@pytest.mark.parametrize("case", sorted(MULTIPLIER_CASES))
+def test_multipliers_give_the_cost_change_per_unit_of_a_bound(case):
     """d J / d value from the multipliers (the envelope theorem) against central finite
     differences of re-solved optima, for the bounds that hold the optimum."""
-    prob = load(problem_path("biped_J1_k0")).with_changes(
-        {"transcription.intervals": 12, "transcription.presolve": 0, "transcription.degree": 3})
+    name, changes, keys, least = MULTIPLIER_CASES[case]
+    prob = load(problem_path(name)).with_changes(changes)
     base = local_solve(prob, starts=1, workers=1, progress=None, refine=False)
-    sens = {(e["key"], e["constraint"]): e for e in base.ocp.nlp.sensitivities(base.nlp_result)}
-    checked = 0
-    for (key, _), e in sens.items():
-        if not e["active_rows"] or key == "robot.friction":
-            continue
+    assert base.nlp_result.success
+    by_key: dict = {}
+    for e in base.ocp.nlp.sensitivities(base.nlp_result):
+        if e["active_rows"] and (e["key"] in keys if keys else e["key"] != "robot.friction"):
+            by_key[e["key"]] = by_key.get(e["key"], 0.0) + e["d_cost_d_value"]
+    assert len(by_key) >= least, sorted(by_key)
+    for key, d_cost in by_key.items():
         table, sub = key.split(".")
         v = prob[table][sub]
         h = 1e-4 * max(abs(v), 1e-2)
-        # a margin at its default 0 (gait.clearance_height, gait.normal_force_min) can only grow:
-        # a forward difference there, a central one elsewhere
-        steps = (1, 0) if v == 0.0 else (1, -1)
+        # a margin at its default 0 (gait.clearance_height, gait.normal_force_min) can only grow,
+        # and one at its upper end 1 (gait.mu_margin, actuators.use_max) only shrink: a one-sided
+        # difference there, a central one elsewhere
+        steps = (1, 0) if v == 0.0 else (0, -1) if (v == 1.0 and sub in ("mu_margin", "use_max")) else (1, -1)
         J = [local_solve(prob.with_changes({key: v + s * h}), starts=0, workers=1, also_from=[base.solution],
                          progress=None, refine=False).nlp_result.f for s in steps]
         fd = (J[0] - J[1]) / ((steps[0] - steps[1]) * h)
-        assert e["d_cost_d_value"] == pytest.approx(fd, rel=1e-3, abs=1e-6 * base.cost), key
-        checked += 1
-    assert checked >= 2
+        assert d_cost == pytest.approx(fd, rel=1e-3, abs=1e-6 * base.cost), key
 
 
 #: The shipped problems with a free stiffness (the design search is their default).

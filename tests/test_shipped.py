@@ -25,8 +25,9 @@ PROBLEMS = ["biped_J1_k0", "biped_J1_kfree", "biped_J1_kfree_robust", "biped_J2_
             "biped_hzd_J1_k0", "biped_hzd_J1_kfree", "biped_hzd_J2_k0", "biped_hzd_J2_kfree", "biped_hzd_J3_k0",
             "biped_hzd_J3_kfree", "biped_hzd_seed_J1_k0", "biped_hzd_seed_J1_kfree", "biped_hzd_seed_J2_k0",
             "biped_hzd_seed_J2_kfree", "biped_hzd_seed_J3_k0", "biped_hzd_seed_J3_kfree", "quadruped_coronal_pace",
-            "quadruped_earth_bound_fixed", "quadruped_earth_design", "quadruped_earth_seed_design",
-            "quadruped_itokawa_hop", "quadruped_mars_design", "quadruped_mars_seed_design", "quadruped_moon_bound",
+            "quadruped_earth_bound_fixed", "quadruped_earth_bound_robust", "quadruped_earth_design",
+            "quadruped_earth_seed_design",
+            "quadruped_itokawa_hop", "quadruped_mars_bound_robust", "quadruped_mars_design", "quadruped_mars_seed_design", "quadruped_moon_bound",
             "quadruped_moon_pronk", "quadruped_passive_bound", "quadruped_slope10_bound", "study_pose_J1_kfree",
             "study_pose_J2_kfree"]
 TERRAINS = ["flat_rigid", "mars_regolith", "rock_spikes"]
@@ -179,9 +180,13 @@ def test_solve_sweep_and_compare_take_a_shipped_name(tmp_path, monkeypatch, caps
         return SimpleNamespace(success=True)
 
     import spacegaits_ocp.records
+    import spacegaits_ocp.records.results
     import spacegaits_ocp.solve
 
+    # both names: records.results binds solve when it is first imported (which must not be now,
+    # or the fake would stay bound there for the tests that follow)
     monkeypatch.setattr(spacegaits_ocp.solve, "solve", fake_solve)
+    monkeypatch.setattr(spacegaits_ocp.records.results, "solve", fake_solve)
     monkeypatch.setattr(spacegaits_ocp.records, "write_result", lambda result, out, plots: seen.append(out) or {})
     monkeypatch.setattr(spacegaits_ocp.records, "outcome_line", lambda result, summary, out: "solved (fake)")
     assert cli.main(["solve", "biped_J1_kfree"]) == 0

@@ -513,6 +513,10 @@ def summary_dict(rep: SolveResult, hildebrand: dict) -> dict:
         "solver": solver,
         "checks": rep.checks.to_dict(),
         "checks_per_phase": rep.checks.details.get("checks_per_phase", []),
+        "margins": {"achieved": rep.checks.details.get("margins"),
+                    "requested": {f"gait.{k}": prob["gait"][k] for k in
+                                  ("mu_margin", "normal_force_min", "normal_force_edge", "clearance_height")}
+                    | {"actuators.use_max": prob["actuators"]["use_max"]}},
         "hildebrand": hildebrand,
         "history": rep.history,
         "starts": rep.starts,

@@ -101,7 +101,9 @@ def quadruped_setup(prob) -> QuadrupedSetup:
         stiffness_bounds=(ds["k_min"], ds["k_max"]), rest_length_bounds=(ds["l0_min"], ds["l0_max"]),
         half_distance_bounds=(ds["d_min"], ds["d_max"]), design_start=(ds["k"], ds["l0"], ds["d"]),
         cost=prob.cost, passive=act["passive"], torque_max=act["torque_max"], escape_limit=gt["escape_limit"],
-        clearance=gt["clearance"], symmetric=gt["symmetric"], intervals=intervals, scheme=tr["scheme"], degree=tr["degree"],
+        clearance=gt["clearance"], clearance_height=gt["clearance_height"], mu_margin=gt["mu_margin"],
+        normal_force_min=gt["normal_force_min"], normal_force_edge=gt["normal_force_edge"], use_max=act["use_max"],
+        symmetric=gt["symmetric"], intervals=intervals, scheme=tr["scheme"], degree=tr["degree"],
         duration_bounds=(gt["duration_min"], gt["duration_max"]),
         ipopt={"max_iter": sv["max_iter"], "tol": sv["tol"]},
         # solver.compile ("auto" / "never") as for the biped, once the quadruped schema has the key

@@ -58,10 +58,12 @@ def check_stride(ocp, res, tolerances: dict) -> CheckReport:
     ic = ocp.names.index("c")
     per_phase, local, worst_force = [], [], 0.0
     worst_state, worst_energy = 0.0, 0.0
+    dense = []
     for ph, v in zip(ocp.phases, res.phases):
         rhs = phase_rhs(ph, massless)
         rows = body_rows(ph) if (massless and ph.airborne_legs) else np.arange(ph.nx)
         ri = reintegrate(rhs, v.mesh_times, v.X, v.collocation_times, v.Xc, v.U, v.p)
+        dense.append(ri)
         if len(rows) < ph.nx:
             # massless airborne leg: compare the body states (at the mesh points, integrating
             # the whole phase from x(0); interval-local errors on the body rows)
@@ -103,4 +105,64 @@ def check_stride(ocp, res, tolerances: dict) -> CheckReport:
                                  "most negative axial stance force on the dense grid / weight"),
     }
     return CheckReport(checks=checks, refinement={"per_phase": per_phase, "local_error": local},
-                       details={"checks_per_phase": per_phase})
+                       details={"checks_per_phase": per_phase, "margins": margins(ocp, res, dense)})
+
+
+def margins(ocp, res, dense) -> dict:
+    """How far the stride stays from its limits, on the dense re-integrated grid of each phase.
+
+    Parameters
+    ----------
+    ocp : QuadrupedGaitOCP
+    res : QuadrupedGaitResult
+    dense : list of Reintegration
+        One per phase (``t_dense``, ``x_dense``, ``u_dense``).
+
+    Returns
+    -------
+    dict
+        ``friction_use`` max |F_t| / (mu F_n) over the stance feet where F_n > 0 (the gait asks
+        for at most ``gait.mu_margin``); ``normal_force_min`` min F_n / (m_t g) inside the window
+        of ``gait.normal_force_min`` (:meth:`~spacegaits_ocp.transcription.quadruped.nlp.QuadrupedGaitOCP.normal_force_window`);
+        ``clearance_above_profile_min`` [m] min over the airborne feet, strictly inside their
+        swing, of their height above the terrain minus h 4 s (1 - s) (after a lift-off, above the
+        foot's height at the phase's start when that is below the terrain, as the NLP states it; legs with mass only: a
+        massless airborne leg's angle is placed, not integrated); ``actuator_use``
+        max |tau| / torque_max.
+    """
+    s = ocp.settings
+    mu, W = ocp.value("friction"), ocp.weight
+    use, n_min, gap = [], [], []
+    durations = np.array([v.duration for v in res.phases])
+    for j, (ph, v, ri) in enumerate(zip(ocp.phases, res.phases, dense)):
+        n = ri.x_dense.shape[1]
+        frac = (ri.t_dense - v.mesh_times[0]) / v.duration
+        P = np.tile(v.p[:, None], n)
+        if ph.stance_legs:
+            xdot = np.array(phase_rhs(ph, ocp.massless_legs).map(n)(ri.x_dense, ri.u_dense, P))
+            out = ph.outputs.map(n)(x=ri.x_dense, xdot=xdot, u=ri.u_dense, p=P)
+            for leg in ph.stance_legs:
+                r = np.array(out[f"friction_margin_{leg}"])
+                fn, ft = (r[0] + r[1]) / (2.0 * mu), 0.5 * (r[1] - r[0])
+                loaded = fn > 1e-9 * W
+                if np.any(loaded):
+                    use.append(float(np.max(np.abs(ft[loaded]) / (mu * fn[loaded]))))
+                window = ocp.normal_force_window(j, leg, frac)
+                if np.any(window):
+                    n_min.append(float(fn[window].min() / W))
+        if s.clearance and ph.airborne_legs and not ocp.massless_legs:
+            td = ph.touchdown.map(n)(x=ri.x_dense, p=P)
+            for leg in ph.airborne_legs:
+                run, i = ocp.swing_of(j, leg)
+                s_sw = (durations[run[:i]].sum() + frac * v.duration) / durations[run].sum()
+                inside = (s_sw > 0.0) & (s_sw < 1.0)
+                h = np.array(td[f"touchdown_{leg}"]).ravel() - s.clearance_height * 4.0 * s_sw * (1.0 - s_sw)
+                if leg in ocp.lifted_into(j):  # the floor of a just-lifted foot: its height at x_j(0)
+                    h -= min(float(h[0]), 0.0)
+                if np.any(inside):
+                    gap.append(float(h[inside].min()))
+    U = np.hstack([v.U for v in res.phases])
+    return {"friction_use": max(use) if use else None,
+            "normal_force_min": min(n_min) if n_min else None,
+            "clearance_above_profile_min": min(gap) if gap else None,
+            "actuator_use": float(np.max(np.abs(U)) / s.torque_max) if U.size else None}

@@ -330,7 +330,7 @@ class QuadrupedGaitOCP:
         for j, (ph, grid, groups) in enumerate(zip(self.phases, ocp.grids, self._path_rows)):
             pre = ocp.prefix(j)
             g = grid.path_values
-            just_lifted = self._lifted_into(j)
+            just_lifted = self.lifted_into(j)
             tr = self.transitions[j]
             cols = self._state_point_columns(grid)
             path = ocp.setups[j].path
@@ -339,6 +339,8 @@ class QuadrupedGaitOCP:
                 if path is not None:
                     x_only &= np.diff(path.jac_sparsity(0, path.index_in(name)).T.colind()) == 0
             for kind, leg, rows in groups:
+                if kind == "friction":
+                    self._normal_force_rows(j, leg, grid, g[rows, :])
                 if kind == "friction" and tr.event == "liftoff" and leg in tr.legs:
                     # At lift-off the axial force is 0 (liftoff_<leg> = 0): the ground force
                     # is F_perp n, and mu F_n >= |F_t| becomes mu F_perp sin(gamma) >=
@@ -347,11 +349,16 @@ class QuadrupedGaitOCP:
                     # without bound).  That point's pair is written as the equality it
                     # reduces to, F_t = (margin_2 - margin_1) / 2 = 0.
                     others = [c for c in range(g.shape[1]) if c != cols["end"]]
-                    nlp.constraint(f"{pre}.{kind}_{leg}", g[rows, others], 0, np.inf, scale=W)
+                    nlp.constraint(f"{pre}.{kind}_{leg}", self._with_margin(f"{pre}.{kind}_{leg}", g[rows, others]),
+                                   0, np.inf, scale=W)
                     ge = g[rows, cols["end"]]
                     nlp.constraint(f"{pre}.liftoff_tangential_{leg}", 0.5 * (ge[1] - ge[0]), 0, 0, scale=W)
                     continue
-                if kind == "friction" or not np.all(x_only[rows]):
+                if kind == "friction":
+                    nlp.constraint(f"{pre}.{kind}_{leg}", self._with_margin(f"{pre}.{kind}_{leg}", g[rows, :]),
+                                   0, np.inf, scale=W)
+                    continue
+                if not np.all(x_only[rows]):
                     nlp.constraint(f"{pre}.{kind}_{leg}", g[rows, :], 0, np.inf, scale=W)
                     continue
                 # rows of x alone: one column per distinct state (see _state_point_columns),
@@ -371,11 +378,11 @@ class QuadrupedGaitOCP:
                     nlp.constraint(f"{pre}.{kind}_{leg}", gv, 0, np.inf, scale=W)
                 elif kind == "com_height":
                     nlp.constraint(f"{pre}.com_below_apex", self.apex_sym - gv, 0, np.inf, scale=0.01)
-                elif leg in just_lifted:
-                    h0 = ph.touchdown(x=ocp.x_start(j), p=ocp.params[j])[f"touchdown_{leg}"]
-                    nlp.constraint(f"{pre}.clearance_{leg}", gv - h0, 0, np.inf, scale=0.01)
                 else:
-                    nlp.constraint(f"{pre}.clearance_{leg}", gv, 0, np.inf, scale=0.01)
+                    floor = self._clearance_floor(j, leg, grid, keep)
+                    if leg in just_lifted:
+                        floor = floor + ph.touchdown(x=ocp.x_start(j), p=ocp.params[j])[f"touchdown_{leg}"]
+                    nlp.constraint(f"{pre}.clearance_{leg}", gv - floor, 0, np.inf, scale=0.01)
 
         # ----- events at the phase ends
         for j, tr in enumerate(self.transitions):
@@ -494,7 +501,8 @@ class QuadrupedGaitOCP:
                     nlp.key_bound(f"design.{var}_max", var, 0.0, 1.0, unit)
         if not s.passive:
             for j in range(len(self.phases)):
-                nlp.key_bound("actuators.torque_max", f"{self.ocp.prefix(j)}.U", -1.0, 1.0, "N m")
+                nlp.key_bound("actuators.torque_max", f"{self.ocp.prefix(j)}.U", -s.use_max, s.use_max, "N m")
+                nlp.key_bound("actuators.use_max", f"{self.ocp.prefix(j)}.U", -s.torque_max, s.torque_max, "-")
         nlp.key_bound("gait.duration_min", "durations", 1.0, 0.0, "s")
         nlp.key_bound("gait.duration_max", "durations", 0.0, 1.0, "s")
         if "speed" in groups:
@@ -507,6 +515,77 @@ class QuadrupedGaitOCP:
         if "apex.above_rest_length" in groups:
             nlp.key_bound("gait.apex_above_l0_min", "apex.above_rest_length", 1.0, 0.0, "m")
             nlp.key_bound("gait.apex_above_l0_max", "apex.above_rest_length", 0.0, 1.0, "m")
+
+    def _with_margin(self, group: str, rows):
+        """The friction rows (mu F_n - F_t, mu F_n + F_t) (2, n) of a stance leg, of the model's mu,
+        as the rows of mu_margin * mu (``gait.mu_margin``): with F_n = (r1 + r2) / (2 mu) and
+        F_t = (r2 - r1) / 2 they are a r1 + b r2 and b r1 + a r2, a = (m + 1) / 2, b = (m - 1) / 2.
+        Records how ``gait.mu_margin`` and ``robot.friction`` enter ``group``."""
+        m, mu = self.settings.mu_margin, self.value("friction")
+        a, b = 0.5 * (m + 1.0), 0.5 * (m - 1.0)
+        mu_fn = 0.5 * (rows[0, :] + rows[1, :])  # mu F_n [N]
+        self.nlp.key_expression("gait.mu_margin", group, ca.vec(ca.vertcat(mu_fn, mu_fn)), "-")
+        self.nlp.key_expression("robot.friction", group, ca.vec(ca.vertcat(m * mu_fn, m * mu_fn) / mu), "-")
+        if m == 1.0:
+            return rows
+        return ca.vertcat(a * rows[0, :] + b * rows[1, :], b * rows[0, :] + a * rows[1, :])
+
+    def normal_force_window(self, j: int, leg: str, fractions: np.ndarray) -> np.ndarray:
+        """Mask of the phase-time fractions ``fractions`` of phase j at which a stance leg's normal
+        force must reach ``gait.normal_force_min``: all, except the fraction ``normal_force_edge``
+        of the phase after the leg's touchdown (when it touches down at the phase's start) and
+        before its lift-off (when it lifts off at the phase's end)."""
+        e = self.settings.normal_force_edge
+        mask = np.ones(len(fractions), dtype=bool)
+        before, after = self.transitions[j - 1], self.transitions[j]
+        if before.event == "touchdown" and leg in before.legs:
+            mask &= fractions >= e
+        if after.event == "liftoff" and leg in after.legs:
+            mask &= fractions <= 1.0 - e
+        return mask
+
+    def _normal_force_rows(self, j: int, leg: str, grid, rows) -> None:
+        """F_n >= normal_force_min m_t g at the points of :meth:`normal_force_window` (group
+        ``<phase>.normal_force_<leg>``); F_n = (r1 + r2) / (2 mu) from the model's friction rows."""
+        n_min = self.settings.normal_force_min
+        if n_min <= 0.0:
+            return
+        cols = np.flatnonzero(self.normal_force_window(j, leg, grid.path_point_fractions()))
+        if cols.size == 0:
+            return
+        fn = (rows[0, cols] + rows[1, cols]) / (2.0 * self.value("friction"))
+        group = f"{self.ocp.prefix(j)}.normal_force_{leg}"
+        self.nlp.constraint(group, fn, n_min * self.weight, np.inf, scale=self.weight)
+        self.nlp.key_bound("gait.normal_force_min", group, self.weight, 0.0, "-")
+
+    def swing_of(self, j: int, leg: str) -> tuple[list[int], int]:
+        """The phases of the swing of ``leg`` (airborne in phase j) in stride order, from the
+        phase after its lift-off to the one that ends in its touchdown, and j's place in it."""
+        n = len(self.phases)
+        first = j
+        while leg in self.phases[(first - 1) % n].airborne_legs and (first - 1) % n != j:
+            first -= 1
+        run = [first % n]
+        while leg in self.phases[(run[-1] + 1) % n].airborne_legs and (run[-1] + 1) % n != first % n:
+            run.append((run[-1] + 1) % n)
+        return run, run.index(j)
+
+    def _clearance_floor(self, j: int, leg: str, grid, columns):
+        """h 4 s (1 - s) at the path columns ``columns`` of phase j (``gait.clearance_height``),
+        s the fraction of the leg's swing elapsed (symbolic in the durations), or 0."""
+        h = self.settings.clearance_height
+        if h <= 0.0:
+            return 0.0
+        run, i = self.swing_of(j, leg)
+        dur = self.ocp.durations
+        before = sum((dur[r] for r in run[:i]), ca.MX(0))
+        total = sum((dur[r] for r in run), ca.MX(0))
+        frac = ca.DM(grid.path_point_fractions()[columns]).T
+        s_sw = (before + frac * dur[j]) / total
+        shape = 4.0 * s_sw * (1.0 - s_sw)
+        self.nlp.key_expression("gait.clearance_height", f"{self.ocp.prefix(j)}.clearance_{leg}", -ca.vec(shape),
+                                "m")
+        return h * shape
 
     def power_function(self, ph) -> ca.Function:
         """``power(x, xdot, u, p) -> l`` (2,): hip powers tau_i (gamma_i_dot - theta_dot) [W]."""
@@ -535,7 +614,7 @@ class QuadrupedGaitOCP:
         columns = [k * npts + i for k in range(N) for i in range(d + 1)] + [(N - 1) * npts + d + 1]
         return {"columns": sorted(columns), "start": d, "end": (N - 1) * npts + d + 1}
 
-    def _lifted_into(self, j: int) -> tuple[str, ...]:
+    def lifted_into(self, j: int) -> tuple[str, ...]:
         """Legs that lift off at the transition into phase j."""
         tr = self.transitions[j - 1]  # j = 0: the wrap
         return tr.legs if tr.event == "liftoff" else ()
@@ -581,7 +660,7 @@ class QuadrupedGaitOCP:
         of a massless-leg model, whose dynamics row already reads ``0 = tau`` (fixing
         those inputs too would leave that row with no variable, a degenerate
         equality that made IPOPT give up fixing variables and relax their bounds)."""
-        t = np.full(2, self.settings.torque_max)
+        t = np.full(2, self.settings.use_max * self.settings.torque_max)
         if self.settings.passive:
             legs = self.model.layout.legs
             t = np.array([self.settings.torque_max if (self.massless_legs and leg in ph.airborne_legs) else 0.0

@@ -101,6 +101,20 @@ class QuadrupedGaitSettings:
         Bound the take-off speed by the body's escape velocity.
     clearance : bool
         Airborne feet stay above the terrain.
+    clearance_height : float
+        With ``clearance``: an airborne foot stays at or above h 4 s (1 - s) above the
+        terrain [m], s the fraction of its swing (lift-off to touchdown, over the phases it
+        spans) elapsed.
+    mu_margin : float
+        Every stance foot's ground force stays in the cone of mu_margin * mu [-].
+    normal_force_min : float
+        Least normal ground force of each stance foot as a fraction of the weight m_t g [-],
+        inside its stance: outside the fraction ``normal_force_edge`` of each stance phase
+        next to the leg's touchdown and next to its lift-off (where the force must go to 0).
+    normal_force_edge : float
+        See ``normal_force_min`` [-].
+    use_max : float
+        |tau| <= use_max * torque_max [-].
     intervals : int or dict
         Mesh intervals per phase (a dict maps phase names to counts, default 8).
     symmetric : bool
@@ -149,6 +163,11 @@ class QuadrupedGaitSettings:
     torque_max: float = 30.0
     escape_limit: bool = False
     clearance: bool = True
+    clearance_height: float = 0.0
+    mu_margin: float = 1.0
+    normal_force_min: float = 0.0
+    normal_force_edge: float = 0.2
+    use_max: float = 1.0
     intervals: int | dict = 8
     fractions: dict | None = None
     symmetric: bool = False
