@@ -1,15 +1,21 @@
-"""Parameter studies: parsing of --set, the case grid, bad input, and resuming."""
+"""Parameter studies: parsing of --set, the case grid, bad input, resuming, chains, signals."""
 
 import csv
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
 import tomllib
+from pathlib import Path
 
 import pytest
-from conftest import PROBLEM_DIR
+from conftest import PROBLEM_DIR, ROOT
 
 from spacegaits_ocp import cli
 from spacegaits_ocp.errors import InputError
-from spacegaits_ocp.experiments.sweep import Setting, case_problem, cases, parse_setting, run_sweep
+from spacegaits_ocp.experiments.sweep import Setting, case_problem, cases, chains, parse_setting, run_sweep
 from spacegaits_ocp.problem import SCHEMA, from_dict, load
 
 BASE = PROBLEM_DIR / "biped_J1_k0.toml"
@@ -121,3 +127,126 @@ def test_the_dask_executor_gives_the_local_results(tmp_path):
     assert [r["case"] for r in dask.rows] == [0, 1]
     for a, b in zip(local.rows, dask.rows):
         assert b["J1"] == pytest.approx(a["J1"], rel=1e-9) and b["status"] == a["status"]
+
+
+#: Two chains of three cases along the stiffness (the cheap QUICK biped).
+CHAINED = [Setting("robot.hip_mass", (15.0, 16.0)), Setting("design.k", (0.0, 400.0, 800.0))]
+
+
+def _outcome(rows):
+    return [(r["case"], r["start"], r["status"], r["iterations"], r["J1"]) for r in rows]
+
+
+def test_cases_form_chains_along_the_chain_key():
+    grid = [Setting("a.x", (1, 2)), Setting("b.y", ("p", "q", "r"))]
+    assert [[c.index for c in g] for g in chains(grid)] == [[0, 1, 2], [3, 4, 5]]
+    assert [[c.index for c in g] for g in chains(grid, "a.x")] == [[0, 3], [1, 4], [2, 5]]
+    assert [[c.index for c in g] for g in chains(grid, cold=True)] == [[i] for i in range(6)]
+    with pytest.raises(InputError) as err:
+        chains(grid, "c.z")
+    assert err.value.key == "--chain" and "a.x, b.y" in err.value.message()
+
+
+def test_a_chained_sweep_does_not_depend_on_workers_or_on_a_resume(tmp_path):
+    base = load(BASE).with_changes(QUICK)
+    one = run_sweep(base, CHAINED, tmp_path / "one")
+    # each chain's first case from its own start, the others from their predecessor alone
+    assert [r["start"] for r in one.rows] == ["cold 0", "continuation", "continuation"] * 2
+    two = run_sweep(base, CHAINED, tmp_path / "two", workers=2)
+    assert _outcome(two.rows) == _outcome(one.rows)
+    # interrupted after cases 0, 3 and 4: the resumed chains start from the stored predecessors
+    names = [c.name for c in cases(CHAINED)]
+    for i in (1, 2, 5):
+        (tmp_path / "one" / "cases" / names[i] / "case.json").unlink()
+    resumed = run_sweep(base, CHAINED, tmp_path / "one", workers=2)
+    assert resumed.reused == 3
+    assert _outcome(resumed.rows) == _outcome(one.rows)
+    # a cold case is never read back from a chained one (nor the other way round), though the
+    # first case of a chain is solved as the cold one is
+    cold = run_sweep(base, [Setting("robot.hip_mass", (15.0,)), Setting("design.k", (0.0,))], tmp_path / "one",
+                     cold=True)
+    assert cold.reused == 0 and cold.rows[0]["start"] == "cold 0"
+    assert cold.rows[0]["J1"] == one.rows[0]["J1"]
+
+
+def test_a_case_that_raises_is_recorded_and_its_chain_goes_on(tmp_path, monkeypatch):
+    from spacegaits_ocp.solve import continuation
+
+    real = continuation.local_solve
+
+    def crashing(prob, **options):
+        if prob["design"]["k"] == 400.0:
+            raise RuntimeError("solver crashed\nsecond line")
+        return real(prob, **options)
+
+    monkeypatch.setattr(continuation, "local_solve", crashing)
+    base = load(BASE).with_changes(QUICK)
+    settings = [Setting("design.k", (0.0, 400.0, 800.0))]
+    first = run_sweep(base, settings, tmp_path / "s")
+    with open(tmp_path / "s" / "sweep.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["case"] for r in rows] == ["0", "1", "2"]
+    assert rows[1]["status"] == "error" and rows[1]["reason"] == "RuntimeError: solver crashed"
+    assert rows[1]["success"] == "False" and rows[0]["status"] == rows[2]["status"] == "Solve_Succeeded"
+    assert rows[2]["start"] == "cold 0"  # no predecessor: solved as a chain's first case
+    assert first.failed >= 1
+    monkeypatch.undo()
+    # the failed case is solved again, and the case after it, now from its predecessor
+    second = run_sweep(base, settings, tmp_path / "s")
+    assert second.reused == 1
+    assert [r["start"] for r in second.rows] == ["cold 0", "continuation", "continuation"]
+
+
+def _process_group(pgid: int) -> list[int]:
+    """Live processes (not zombies) of process group ``pgid``, from /proc."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            stat = Path(f"/proc/{entry}/stat").read_text()
+        except OSError:
+            continue
+        state, _, pgrp = stat.rpartition(")")[2].split()[:3]
+        if int(pgrp) == pgid and state != "Z":
+            pids.append(int(entry))
+    return pids
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="lists processes from /proc")
+def test_sigterm_stops_every_process_of_the_sweep_and_the_resume_loses_no_case(tmp_path):
+    out = tmp_path / "s"
+    options = ["transcription.intervals=10", "transcription.degree=3", "checks.max_refinements=0",
+               "solver.starts=1", "robot.hip_mass=15,16", "design.k=0,400,800"]
+    cmd = [sys.executable, "-m", "spacegaits_ocp", "sweep", str(BASE), "--out", str(out), "--workers", "2"]
+    cmd += [a for o in options for a in ("--set", o)]
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "OPENBLAS_NUM_THREADS": "1"}
+    sweep = subprocess.Popen(cmd, start_new_session=True, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not (out / "sweep.csv").exists() and sweep.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert len(_process_group(sweep.pid)) == 3  # the sweep and its two workers, solving
+        sweep.send_signal(signal.SIGTERM)
+        stopped = time.monotonic() + 5
+        while _process_group(sweep.pid) and time.monotonic() < stopped:
+            time.sleep(0.05)
+        assert _process_group(sweep.pid) == []
+    finally:
+        if _process_group(sweep.pid):
+            os.killpg(sweep.pid, signal.SIGKILL)
+    _, err = sweep.communicate(timeout=10)
+    assert sweep.returncode == 128 + signal.SIGTERM
+    assert "stopped by SIGTERM" in err and "Traceback" not in err
+    with open(out / "sweep.csv") as fh:
+        at_stop = len(list(csv.DictReader(fh)))
+    base = load(BASE)
+    lines = []
+    resumed = run_sweep(base, [parse_setting(o, base) for o in options], out, workers=2, progress=lines.append)
+    assert 1 <= at_stop <= resumed.reused < 6
+    assert [r["case"] for r in resumed.rows] == list(range(6))
+    # each case reported once: read back or solved
+    assert sum("(earlier result)" in line for line in lines) == resumed.reused
+    assert sorted(line.split()[1].rstrip(":") for line in lines) == [c.name for c in cases(
+        [parse_setting(o, base) for o in options])]

@@ -9,19 +9,25 @@ A case directory holds what :func:`spacegaits_ocp.records.write_result` writes a
 ``seed``         the seed of its random guesses (None: the file's ``solver.seed``);
 ``guess``        SHA-1 of the decision vector by block it was also started from (an HZD
                  continuation start) or None;
+``mode``         (sweeps) ``"cold"`` (solved on its own) or ``"chain"`` (a point of a chain);
+``after``        (chained sweep cases) SHA-1 of the predecessor's ``solution.json`` it was
+                 started from, None for the first point of a chain;
 ``wall_time_s``  the solve's wall time [s];
 ``also_from``    how many further starts came from other solutions;
 ``blocks``       (HZD studies) the optimum's decision vector by block, a continuation start for
-                 another case after this one is read back.
+                 another case after this one is read back;
+``error``        (sweeps) why the case's solve raised: such a marker is never read back.
 
-A case is read back when its marker's ``problem``, ``starts``, ``seed`` and ``guess`` are the ones
-asked for and ``summary.json`` is there; otherwise it is solved (:func:`solve_case`).
+A case is read back when its marker's :data:`STAMP_KEYS` are the ones asked for, it has no
+``error`` and ``summary.json`` is there; otherwise it is solved (:func:`solve_case`).  The marker
+is written atomically (a watcher never reads half of it).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,7 +42,7 @@ from spacegaits_ocp.solve.hzd_solution import BlocksStart
 #: The marker file of a stored case.
 MARKER = "case.json"
 #: The marker's keys that must match for a case to be read back.
-STAMP_KEYS = ("problem", "starts", "seed", "guess")
+STAMP_KEYS = ("problem", "starts", "seed", "guess", "mode", "after")
 
 
 def guess_digest(blocks: dict | None) -> str | None:
@@ -66,9 +72,17 @@ class GuessStart(BlocksStart):
         return cls(blocks, {"k": float(np.ravel(k)[0])} if k is not None else {})
 
 
-def case_stamp(problem, starts: int | None = None, seed: int | None = None, guess: dict | None = None) -> dict:
-    """What a case is solved for: the marker keys :data:`STAMP_KEYS`."""
-    return {"problem": problem.digest(), "starts": starts, "seed": seed, "guess": guess_digest(guess)}
+def solution_digest(result_dir) -> str:
+    """SHA-1 of a result directory's ``solution.json`` (what a chained case was started from)."""
+    return hashlib.sha1((Path(result_dir) / "solution.json").read_bytes()).hexdigest()
+
+
+def case_stamp(problem, starts: int | None = None, seed: int | None = None, guess: dict | None = None,
+               mode: str | None = None, after=None) -> dict:
+    """What a case is solved for: the marker keys :data:`STAMP_KEYS` (``after``: the result
+    directory of the predecessor it is started from, recorded by :func:`solution_digest`)."""
+    return {"problem": problem.digest(), "starts": starts, "seed": seed, "guess": guess_digest(guess),
+            "mode": mode, "after": solution_digest(after) if after is not None else None}
 
 
 @dataclass
@@ -87,6 +101,8 @@ class StoredCase:
         The solve's wall time when it was solved [s].
     reused : bool
         Read back from disk.
+    marker : dict
+        Its marker's content when read back.
     """
 
     summary: dict
@@ -94,6 +110,7 @@ class StoredCase:
     blocks: dict | None = None
     wall: float = 0.0
     reused: bool = False
+    marker: dict = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
@@ -127,18 +144,24 @@ def read_case(out_dir, stamp: dict) -> StoredCase | None:
         summary = read_summary(out_dir)
     except (OSError, json.JSONDecodeError):
         return None
-    if any(info.get(k) != stamp.get(k) for k in STAMP_KEYS):
+    if info.get("error") or any(info.get(k) != stamp.get(k) for k in STAMP_KEYS):
         return None
     blocks = {k: np.array(v) for k, v in info["blocks"].items()} if info.get("blocks") else None
-    return StoredCase(summary, None, blocks, float(info.get("wall_time_s", 0.0)), True)
+    return StoredCase(summary, None, blocks, float(info.get("wall_time_s", 0.0)), True, info)
 
 
-def mark_case(out_dir, stamp: dict, wall: float, also_from: int = 0, blocks: dict | None = None) -> None:
-    """Write the marker of a case solved into ``out_dir`` (after its results)."""
-    info = {**stamp, "wall_time_s": wall, "also_from": also_from}
+def mark_case(out_dir, stamp: dict, wall: float, also_from: int = 0, blocks: dict | None = None,
+              extra: dict | None = None) -> None:
+    """Write the marker of a case solved into ``out_dir`` (after its results; ``extra``: further
+    keys, e.g. a sweep's winning start or an ``error``)."""
+    info = {**stamp, "wall_time_s": wall, "also_from": also_from, **(extra or {})}
     if blocks:
         info["blocks"] = {k: np.asarray(v).tolist() for k, v in blocks.items()}
-    write_json(Path(out_dir) / MARKER, info, indent=None if blocks else 2)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tmp = out_dir / (MARKER + ".tmp")
+    write_json(tmp, info, indent=None if blocks else 2)
+    os.replace(tmp, out_dir / MARKER)
 
 
 def solve_case(problem, out_dir, starts: int | None = None, also_from=(), guess: dict | None = None,

@@ -7,9 +7,10 @@ by the caller so that a chain's result never depends on how many workers ran it)
 - :func:`design_chain`: one NLP with a free design variable held at a sequence of values
   through its bounds (the design search's profile over the stiffness,
   :mod:`spacegaits_ocp.solve.search`); nothing is rebuilt between the points.
-- :func:`problem_chain`: a sequence of problems (e.g. a parameter study along one axis); each
-  is solved by the driver (:func:`~spacegaits_ocp.solve.driver.local_solve`) from the
-  predecessor's solution and, when asked, from its own cold starts.
+- :func:`problem_chain`: a sequence of problems (e.g. a parameter study along one axis,
+  :mod:`spacegaits_ocp.experiments.sweep`); each is solved by the driver
+  (:func:`~spacegaits_ocp.solve.driver.local_solve`) from the predecessor's solution and, when
+  asked, from its own cold starts.
 
 :func:`outward_order` and :func:`nearest_value` order a chain that starts where a good
 solution is known (e.g. the grid stiffness nearest a joint optimum) and walks outwards on both
@@ -152,19 +153,74 @@ def _with_value(ocp, res: NLPResult, block: str, value: float) -> np.ndarray:
     return w
 
 
-def problem_chain(problems, cold_starts: int | None = 1, progress=None, **solve_options) -> list:
-    """Solve ``problems`` in order, each from the predecessor's solution (and from
-    ``cold_starts`` of its own guesses; None: the file's ``solver.starts``), keeping the better;
-    returns their :class:`~spacegaits_ocp.solve.result.SolveResult`\\ s.  ``solve_options`` go to
-    :func:`~spacegaits_ocp.solve.driver.local_solve`."""
-    out = []
-    for prob in problems:
-        prev = out[-1].solution if out else None
-        cold = local_solve(prob, starts=cold_starts, progress=progress, **solve_options) \
-            if (prev is None or cold_starts != 0) else None
+@dataclass
+class ProblemStep:
+    """One solved point of a :func:`problem_chain`.
+
+    Attributes
+    ----------
+    result : SolveResult
+        The better of the point's solves.
+    source : str
+        Which start won: ``"continuation"`` (the predecessor's solution) or ``"cold <i>"``
+        (guess ``i`` of the point's own multistart).
+    iterations : int
+        IPOPT iterations of every solve at this point (the kept one and the other) [-].
+    """
+
+    result: object
+    source: str
+    iterations: int
+
+
+def problem_chain(problems, cold_first: int | None = 1, cold_rest: int | None = 1, progress=None, start=None,
+                  start_of=None, done=None, **solve_options) -> list[ProblemStep]:
+    """Solve ``problems`` in order, each from the predecessor's solution and from its own cold
+    starts, keeping the better (:func:`better`).
+
+    Parameters
+    ----------
+    problems : sequence of Problem
+        The chain's points, in the order they are solved.
+    cold_first, cold_rest : int or None
+        Cold starts (None: the file's ``solver.starts``) of a point without a predecessor and of
+        every other point (0: from the predecessor alone).  A cold solve is the one
+        ``spacegaits solve`` runs (:func:`~spacegaits_ocp.solve.solve`: the design search for a
+        k-free problem); the start from the predecessor is solved by
+        :func:`~spacegaits_ocp.solve.driver.local_solve` from it alone.
+    progress : callable, optional
+        The solves' progress lines.
+    start : solution, optional
+        A start for the first problem (e.g. a stored predecessor's solution read back from its
+        result directory): the first point is then solved as a later one.
+    start_of : callable, optional
+        ``start_of(i, step, problem)``: the start of ``problem`` (point ``i + 1``) from point
+        ``i``'s :class:`ProblemStep` (default: its solution; e.g. the solution read back from
+        the result directory just written, so that a chain resumed from disk starts every point
+        exactly as the uninterrupted one).
+    done : callable, optional
+        ``done(i, step)``, called when point ``i`` is solved (before ``start_of``).
+    solve_options
+        Further options of both solves (``seed``, ``workers``).
+    """
+    from spacegaits_ocp.solve import solve  # the package's dispatcher (it imports this module)
+
+    out: list[ProblemStep] = []
+    prev = start
+    for i, prob in enumerate(problems):
+        n_cold = cold_first if prev is None else cold_rest
+        cold = solve(prob, starts=n_cold, progress=progress, **solve_options) \
+            if (prev is None or n_cold != 0) else None
         warm = local_solve(prob, starts=0, also_from=[prev], progress=progress, **solve_options) \
             if prev is not None else None
-        out.append(better(cold, warm, prob.cost))
+        kept = better(cold, warm, prob.cost)
+        source = "continuation" if kept is warm else f"cold {kept.solution.solver.start_index}"
+        step = ProblemStep(kept, source, sum(r.solution.solver.iterations for r in (cold, warm) if r is not None))
+        out.append(step)
+        if done is not None:
+            done(i, step)
+        if i + 1 < len(problems):
+            prev = start_of(i, step, problems[i + 1]) if start_of is not None else kept.solution
     return out
 
 
