@@ -187,7 +187,8 @@ def problem_chain(problems, cold_first: int | None = 1, cold_rest: int | None = 
         every other point (0: from the predecessor alone).  A cold solve is the one
         ``spacegaits solve`` runs (:func:`~spacegaits_ocp.solve.solve`: the design search for a
         k-free problem); the start from the predecessor is solved by
-        :func:`~spacegaits_ocp.solve.driver.local_solve` from it alone.
+        :func:`~spacegaits_ocp.solve.driver.local_solve` from it alone, as its ``warm`` start
+        (on the file's mesh with IPOPT's warm-start options, then refined and checked).
     progress : callable, optional
         The solves' progress lines.
     start : solution, optional
@@ -211,7 +212,9 @@ def problem_chain(problems, cold_first: int | None = 1, cold_rest: int | None = 
         n_cold = cold_first if prev is None else cold_rest
         cold = solve(prob, starts=n_cold, progress=progress, **solve_options) \
             if (prev is None or n_cold != 0) else None
-        warm = local_solve(prob, starts=0, also_from=[prev], progress=progress, **solve_options) \
+        # the predecessor as the warm start on the file's mesh: no presolve ladder, no warm-start
+        # cost (which would first pull the predecessor's optimum towards another cost's)
+        warm = local_solve(prob, starts=0, warm=prev, progress=progress, **solve_options) \
             if prev is not None else None
         kept = better(cold, warm, prob.cost)
         source = "continuation" if kept is warm else f"cold {kept.solution.solver.start_index}"
