@@ -59,8 +59,10 @@ CHAIN, COLD = "chain", "cold"
 POLL = 0.25
 
 
-class SweepInterrupted(Exception):
-    """SIGINT or SIGTERM stopped a sweep (its workers are stopped, sweep.csv written).
+class SweepInterrupted(BaseException):
+    """SIGINT or SIGTERM stopped a sweep (its workers are stopped, sweep.csv written).  A
+    BaseException, as KeyboardInterrupt: a case's ``except Exception`` (a failed case, the
+    sweep goes on) must not take it for a failure of the case being solved.
 
     Attributes
     ----------
