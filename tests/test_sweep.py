@@ -213,19 +213,40 @@ def _process_group(pgid: int) -> list[int]:
     return pids
 
 
+#: SIGTERM studies: (base file, --set options, rows in sweep.csv before the signal).  The slow
+#: one is issue 8's "done when": 4 bodies x 12 stiffnesses of a shipped bound, 48 cases.
+SIGTERM_STUDIES = {
+    "biped": (BASE, ["transcription.intervals=10", "transcription.degree=3", "checks.max_refinements=0",
+                     "solver.starts=1", "robot.hip_mass=15,16", "design.k=0,400,800"], 1),
+    "bound_48": (PROBLEM_DIR / "quadruped_earth_bound_fixed.toml",
+                 ["environment.body=Earth,Moon,Mars,Titan", "design.k=2000:20000:12"], 12),
+}
+
+
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="lists processes from /proc")
-def test_sigterm_stops_every_process_of_the_sweep_and_the_resume_loses_no_case(tmp_path):
+@pytest.mark.parametrize("study", [pytest.param("biped"), pytest.param("bound_48", marks=pytest.mark.slow)])
+def test_sigterm_stops_every_process_of_the_sweep_and_the_resume_loses_no_case(tmp_path, study):
+    base_file, options, rows_before = SIGTERM_STUDIES[study]
     out = tmp_path / "s"
-    options = ["transcription.intervals=10", "transcription.degree=3", "checks.max_refinements=0",
-               "solver.starts=1", "robot.hip_mass=15,16", "design.k=0,400,800"]
-    cmd = [sys.executable, "-m", "spacegaits_ocp", "sweep", str(BASE), "--out", str(out), "--workers", "2"]
+    cmd = [sys.executable, "-m", "spacegaits_ocp", "sweep", str(base_file), "--out", str(out), "--workers", "2"]
     cmd += [a for o in options for a in ("--set", o)]
     env = {**os.environ, "PYTHONPATH": str(ROOT), "OPENBLAS_NUM_THREADS": "1"}
+    base = load(base_file)
+    settings = [parse_setting(o, base) for o in options]
+    n = len(cases(settings))
+
+    def rows() -> int:
+        try:
+            with open(out / "sweep.csv") as fh:
+                return len(list(csv.DictReader(fh)))
+        except OSError:
+            return 0
+
     sweep = subprocess.Popen(cmd, start_new_session=True, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True)
     try:
-        deadline = time.monotonic() + 60
-        while not (out / "sweep.csv").exists() and sweep.poll() is None and time.monotonic() < deadline:
+        deadline = time.monotonic() + 60 * rows_before
+        while rows() < rows_before and sweep.poll() is None and time.monotonic() < deadline:
             time.sleep(0.05)
         assert len(_process_group(sweep.pid)) == 3  # the sweep and its two workers, solving
         sweep.send_signal(signal.SIGTERM)
@@ -239,14 +260,11 @@ def test_sigterm_stops_every_process_of_the_sweep_and_the_resume_loses_no_case(t
     _, err = sweep.communicate(timeout=10)
     assert sweep.returncode == 128 + signal.SIGTERM
     assert "stopped by SIGTERM" in err and "Traceback" not in err
-    with open(out / "sweep.csv") as fh:
-        at_stop = len(list(csv.DictReader(fh)))
-    base = load(BASE)
+    at_stop = rows()
     lines = []
-    resumed = run_sweep(base, [parse_setting(o, base) for o in options], out, workers=2, progress=lines.append)
-    assert 1 <= at_stop <= resumed.reused < 6
-    assert [r["case"] for r in resumed.rows] == list(range(6))
+    resumed = run_sweep(base, settings, out, workers=2, progress=lines.append)
+    assert rows_before <= at_stop <= resumed.reused < n
+    assert [r["case"] for r in resumed.rows] == list(range(n))
     # each case reported once: read back or solved
     assert sum("(earlier result)" in line for line in lines) == resumed.reused
-    assert sorted(line.split()[1].rstrip(":") for line in lines) == [c.name for c in cases(
-        [parse_setting(o, base) for o in options])]
+    assert sorted(line.split()[1].rstrip(":") for line in lines) == sorted(c.name for c in cases(settings))
