@@ -26,6 +26,7 @@ COMMAND_MODULES = [
     "classify",
     "contact",
     "simulate",
+    "animate",
     "terrain",
     "bodies",
     "list",
