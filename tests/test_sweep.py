@@ -1,6 +1,7 @@
 """Parameter studies: parsing of --set, the case grid, bad input, resuming, chains, signals."""
 
 import csv
+import importlib.util
 import json
 import os
 import signal
@@ -213,22 +214,30 @@ def _process_group(pgid: int) -> list[int]:
     return pids
 
 
-#: SIGTERM studies: (base file, --set options, rows in sweep.csv before the signal).  The slow
-#: one is issue 8's "done when": 4 bodies x 12 stiffnesses of a shipped bound, 48 cases.
+#: SIGTERM studies: (base file, --set options, rows in sweep.csv before the signal, executor).
+#: The slow one is issue 8's "done when": 4 bodies x 12 stiffnesses of a shipped bound, 48 cases.
+SMALL = ["transcription.intervals=10", "transcription.degree=3", "checks.max_refinements=0", "solver.starts=1",
+         "robot.hip_mass=15,16", "design.k=0,400,800"]
+NEEDS_DASK = pytest.mark.skipif(importlib.util.find_spec("distributed") is None, reason="needs the dask extra")
 SIGTERM_STUDIES = {
-    "biped": (BASE, ["transcription.intervals=10", "transcription.degree=3", "checks.max_refinements=0",
-                     "solver.starts=1", "robot.hip_mass=15,16", "design.k=0,400,800"], 1),
+    "biped": (BASE, SMALL, 1, "local"),
+    "biped_dask": (BASE, SMALL, 1, "dask"),
     "bound_48": (PROBLEM_DIR / "quadruped_earth_bound_fixed.toml",
-                 ["environment.body=Earth,Moon,Mars,Titan", "design.k=2000:20000:12"], 12),
+                 ["environment.body=Earth,Moon,Mars,Titan", "design.k=2000:20000:12"], 12, "local"),
 }
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="lists processes from /proc")
-@pytest.mark.parametrize("study", [pytest.param("biped"), pytest.param("bound_48", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("study", [pytest.param("biped"), pytest.param("biped_dask", marks=NEEDS_DASK),
+                                   pytest.param("bound_48", marks=pytest.mark.slow)])
 def test_sigterm_stops_every_process_of_the_sweep_and_the_resume_loses_no_case(tmp_path, study):
-    base_file, options, rows_before = SIGTERM_STUDIES[study]
+    """SIGTERM mid-way: no process of the sweep's group (local workers; dask's cluster, nannies
+    and workers, whose futures are cancelled) survives 5 s (local) or 15 s (dask: the cluster
+    closes), exit 143, and a resumed run lists every case once."""
+    base_file, options, rows_before, executor = SIGTERM_STUDIES[study]
     out = tmp_path / "s"
-    cmd = [sys.executable, "-m", "spacegaits_ocp", "sweep", str(base_file), "--out", str(out), "--workers", "2"]
+    cmd = [sys.executable, "-m", "spacegaits_ocp", "sweep", str(base_file), "--out", str(out), "--workers", "2",
+           "--executor", executor]
     cmd += [a for o in options for a in ("--set", o)]
     env = {**os.environ, "PYTHONPATH": str(ROOT), "OPENBLAS_NUM_THREADS": "1"}
     base = load(base_file)
@@ -248,9 +257,12 @@ def test_sigterm_stops_every_process_of_the_sweep_and_the_resume_loses_no_case(t
         deadline = time.monotonic() + 60 * rows_before
         while rows() < rows_before and sweep.poll() is None and time.monotonic() < deadline:
             time.sleep(0.05)
-        assert len(_process_group(sweep.pid)) == 3  # the sweep and its two workers, solving
+        if executor == "local":
+            assert len(_process_group(sweep.pid)) == 3  # the sweep and its two workers, solving
+        else:
+            assert len(_process_group(sweep.pid)) >= 3  # the sweep, the nannies and their workers
         sweep.send_signal(signal.SIGTERM)
-        stopped = time.monotonic() + 5
+        stopped = time.monotonic() + (5 if executor == "local" else 15)
         while _process_group(sweep.pid) and time.monotonic() < stopped:
             time.sleep(0.05)
         assert _process_group(sweep.pid) == []

@@ -34,6 +34,7 @@ import csv
 import ctypes
 import itertools
 import json
+import logging
 import math
 import os
 import signal
@@ -578,7 +579,9 @@ def _run_dask(args, jobs, watch, end, scheduler: str | None, workers: int) -> No
     if scheduler:
         client = Client(scheduler)
     else:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True)
+        # silence_logs: the workers' warnings (a heartbeat that fails while a stopped sweep closes
+        # its cluster) stay out of the terminal; their errors do not
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, silence_logs=logging.ERROR)
         client = Client(cluster)
     futures = {}
     try:
