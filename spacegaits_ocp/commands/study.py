@@ -1,4 +1,4 @@
-"""``spacegaits study fig2|fig2_hzd|gamma|pose``: one part of the seed's biped study, regenerated.
+"""``spacegaits study PART``: one part of the seed's biped or quadruped study, regenerated.
 
 ``fig2``: optimal cost at fixed k (0 to 7000 N/m) for J1, J2, J3, normalised by k = 0, with the
 jointly optimised k of comparison.csv (free collocation); ``fig2_hzd``: the same by hybrid zero
@@ -7,7 +7,12 @@ dynamics (the seed's method; 0 to 25 kN/m, its own k = 0 and k-free optima, abou
 fixed double-support pose.  Writes RESULTS/<part>.md, .csv and .png (RESULTS default
 results/biped/, which must hold comparison.csv from ``spacegaits compare`` except for fig2_hzd);
 finished cases are read back (per-case directories: fig2_cases/, fig2_sweep/cases/,
-fig2_hzd_cases/, gamma_cases/).  Exit code 0 when every case succeeded, 1 otherwise.
+fig2_hzd_cases/, gamma_cases/).  The seed's quadruped studies (seed 001 Figs. 12-19, results
+default results/sweeps/): ``gravity`` (bodies x k), ``slope_stiffness`` (k at three slopes),
+``relative_stiffness`` (the gravity cases against r, with the contour view) and
+``design_parameters`` (d, l0, m, g, speed, apex one at a time); each writes <part>.md, .csv,
+.png and trends.md (the seed's trends with Spearman's rho); ``--simulate N`` adds the Hildebrand
+values of each stride's simulation.  Exit code 0 when every case succeeded, 1 otherwise.
 """
 
 from __future__ import annotations
@@ -15,18 +20,23 @@ from __future__ import annotations
 from pathlib import Path
 
 from spacegaits_ocp.commands.arguments import int_at_least
-from spacegaits_ocp.experiments.studies import PARTS  # the names only: the package's __init__ imports nothing
+from spacegaits_ocp.experiments.studies import PARTS, RESULTS_DIRS, SWEEP_PARTS  # names only: imports nothing
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser("study", help="the seed's biped study: fig2, fig2_hzd, gamma or pose",
+    parser = subparsers.add_parser("study", help="the seed's studies: biped fig2, fig2_hzd, gamma, pose; quadruped "
+                                   + ", ".join(SWEEP_PARTS),
                                    description=__doc__.splitlines()[0])
     parser.add_argument("part", choices=PARTS)
-    parser.add_argument("--results", metavar="DIR", default="results/biped",
-                        help="results directory with comparison.csv (default results/biped)")
+    parser.add_argument("--results", metavar="DIR", default=None,
+                        help="results directory (default results/biped, with comparison.csv; the quadruped "
+                             "studies " + ", ".join(SWEEP_PARTS) + ": results/sweeps)")
     parser.add_argument("--workers", type=int_at_least("--workers", 1), default=1,
                         help="fig2: cases solved at once, fig2_hzd: costs solved at once (processes; "
                              "default 1)")
+    parser.add_argument("--simulate", type=int_at_least("--simulate", 1), default=None, metavar="N",
+                        help="quadruped studies: also simulate each solved case for N strides (spacegaits "
+                             "simulate, no return map) and show its Hildebrand values beside the optimised ones")
     parser.add_argument("--no-solve", action="store_true",
                         help="only rewrite the tables and plots from the cases on disk")
     parser.set_defaults(run=run)
@@ -37,9 +47,13 @@ def run(args) -> int:
     from spacegaits_ocp.experiments.studies.parts import run as run_study
     from spacegaits_ocp.solve import default_progress
 
-    out = run_study(args.part, Path(args.results), workers=args.workers, solve=not args.no_solve,
-                    progress=default_progress)
-    ok = [bool(c.success.all()) if args.part in ("fig2", "fig2_hzd") else bool(c.success) for c in out]
+    results = args.results or RESULTS_DIRS[args.part]
+    out = run_study(args.part, Path(results), workers=args.workers, solve=not args.no_solve,
+                    progress=default_progress, simulate=args.simulate or 0)
+    if args.part in SWEEP_PARTS:
+        ok = [bool(r["success"]) for r in out]
+    else:
+        ok = [bool(c.success.all()) if args.part in ("fig2", "fig2_hzd") else bool(c.success) for c in out]
     print(f"study {args.part}: {len(out)} result(s), {ok.count(False)} with failed cases; "
-          f"{args.results}/{args.part}.md")
+          f"{results}/{args.part}.md")
     return 0 if all(ok) else 1

@@ -18,3 +18,8 @@ resume).  The continuation order over a grid comes from
 
 #: The parts of the study, in the order of ``spacegaits study --help``.
 PARTS = ("fig2", "fig2_hzd", "gamma", "pose")
+#: The seed's quadruped studies (seed 001 Figs. 12-19, :mod:`.seed_sweeps`), results/sweeps/.
+SWEEP_PARTS = ("gravity", "slope_stiffness", "relative_stiffness", "design_parameters")
+PARTS += SWEEP_PARTS
+#: Each part's default results directory (``spacegaits study --results``).
+RESULTS_DIRS = {**{p: "results/biped" for p in PARTS}, **{p: "results/sweeps" for p in SWEEP_PARTS}}

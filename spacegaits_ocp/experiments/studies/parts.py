@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 
 from spacegaits_ocp.errors import InputError
-from spacegaits_ocp.experiments.studies import PARTS
+from spacegaits_ocp.experiments.studies import PARTS, SWEEP_PARTS
 from spacegaits_ocp.experiments.studies.common import known_optima
 from spacegaits_ocp.experiments.studies.fig2 import run_fig2
 from spacegaits_ocp.experiments.studies.fig2_hzd import run_fig2_hzd
@@ -15,7 +15,7 @@ from spacegaits_ocp.experiments.studies.pose import run_pose
 
 
 def run(part: str, results: Path = Path("results/biped"), workers: int = 1, solve: bool = True,
-        progress=print) -> list:
+        progress=print, simulate: int = 0) -> list:
     """Run one part of the study (:data:`~spacegaits_ocp.experiments.studies.PARTS`) into
     ``results``; returns its curves (fig2, fig2_hzd), points (gamma) or rows (pose).
 
@@ -30,11 +30,18 @@ def run(part: str, results: Path = Path("results/biped"), workers: int = 1, solv
     solve : bool
         False: only rewrite the tables and plots from the cases on disk.
     progress : callable, optional
+    simulate : int
+        Quadruped studies (:data:`~spacegaits_ocp.experiments.studies.SWEEP_PARTS`): simulate
+        each solved case for this many strides (0: none).
     """
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     if part not in PARTS:
         raise InputError("command line", "part", part, "one of " + ", ".join(PARTS))
     results = Path(results)
+    if part in SWEEP_PARTS:  # the seed's quadruped studies: self-contained, rows of <part>.csv
+        from spacegaits_ocp.experiments.studies.seed_sweeps import run_study
+
+        return run_study(part, results, workers=workers, solve=solve, simulate=simulate, progress=progress)
     if part == "fig2_hzd":  # self-contained: solves its own k = 0 and k-free HZD optima
         return run_fig2_hzd(results, workers=workers, solve=solve, progress=progress)
     if not known_optima(results):

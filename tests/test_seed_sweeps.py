@@ -1,0 +1,71 @@
+"""The seed's quadruped studies (``spacegaits study gravity`` ...): tables, trends, failed cases."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+from spacegaits_ocp.experiments.studies import PARTS, RESULTS_DIRS, SWEEP_PARTS
+from spacegaits_ocp.experiments.studies.common import read_rows
+from spacegaits_ocp.experiments.studies.seed_sweeps import run_study
+from spacegaits_ocp.experiments.studies.seed_trends import TRENDS, measure, spearman, verdict
+
+#: A reduced gravity study: Earth, three stiffnesses (a chain from the stiff end), coarse mesh.
+GRID = {"environment.body": ("Earth",), "design.k": (8500.0, 7000.0, 5600.0)}
+COARSE = {"transcription.intervals": 6}
+
+
+def test_spearman_is_the_rank_correlation_with_ties():
+    scipy_stats = pytest.importorskip("scipy.stats")
+    rng = np.random.default_rng(3)
+    x = rng.integers(0, 5, 12).astype(float)  # ties
+    y = x * 0.5 + rng.normal(0, 1, 12)
+    assert spearman(x, y) == pytest.approx(scipy_stats.spearmanr(x, y).statistic, abs=1e-12)
+    assert spearman([1, 2, 3, 4], [10, 9, 2, 1]) == pytest.approx(-1.0)
+    assert math.isnan(spearman([1, 2, 3], [5, 5, 5]))  # no change: undefined, so the trend does not hold
+    assert verdict(math.nan, +1, [0.5, 0.5, 0.5]) == "does not hold"
+    assert verdict(0.3, -1, [0.1, 0.2, 0.3]) == "does not hold"
+    assert verdict(-0.5, -1, [0.3, 0.2, 0.25]) == "holds weakly"
+    assert verdict(0.0, 0, [0.30, 0.32, 0.33]) == "holds" and verdict(0.0, 0, [0.30, 0.36]) == "does not hold"
+
+
+def test_quadruped_parts_are_registered_with_their_results_directory():
+    assert set(SWEEP_PARTS) <= set(PARTS)
+    assert {RESULTS_DIRS[p] for p in SWEEP_PARTS} == {"results/sweeps"}
+    assert RESULTS_DIRS["fig2"] == "results/biped"
+
+
+def test_reduced_gravity_study_writes_tables_trends_and_keeps_unsolved_cases(tmp_path):
+    rows = run_study("gravity", tmp_path, grid=GRID, changes=COARSE, progress=None)
+    for ext in ("csv", "md", "png"):
+        assert (tmp_path / f"gravity.{ext}").stat().st_size > 0
+    assert (tmp_path / "gravity.png").read_bytes()[:4] == b"\x89PNG"
+    assert [r["k"] for r in rows] == [5600.0, 7000.0, 8500.0] and all(r["success"] for r in rows)
+    csv_rows = read_rows(tmp_path / "gravity.csv")
+    assert [r["duty_factor"] for r in csv_rows] == pytest.approx([r["duty_factor"] for r in rows])
+    # the k trend of trends.md is Spearman's rho of the table's own numbers
+    direct = spearman([r["k"] for r in csv_rows], [r["duty_factor"] for r in csv_rows])
+    trend = next(t for t in TRENDS if t.study == "gravity" and t.x == "k")
+    assert measure(trend, csv_rows).rho == pytest.approx(direct)
+    line = next(ln for ln in (tmp_path / "trends.md").read_text().splitlines() if ln.startswith(f"| {trend.statement}"))
+    assert f"{direct:+.2f} (mean over body: Earth {direct:+.2f})" in line
+    assert f"**{verdict(direct, trend.sign, [r['duty_factor'] for r in csv_rows])}**" in line
+    # a grid value without a result stays in the tables as failed and out of the trend
+    more = {**GRID, "design.k": (8500.0, 7000.0, 5600.0, 4200.0)}
+    rows = run_study("gravity", tmp_path, grid=more, changes=COARSE, solve=False, progress=None)
+    assert len(rows) == 4 and [r["success"] for r in rows] == [False, True, True, True]
+    md = (tmp_path / "gravity.md").read_text()
+    assert re.search(r"\| Earth \| 4200 \|.*\| FAILED \(not solved", md)
+    assert "(3/4 converged)" in md
+    assert measure(trend, read_rows(tmp_path / "gravity.csv")).n == 3
+
+
+def test_a_failed_solve_is_a_failed_row(tmp_path):
+    rows = run_study("gravity", tmp_path, grid={"environment.body": ("Earth",), "design.k": (4200.0,)},
+                     changes={**COARSE, "solver.max_iter": 3}, progress=None)
+    assert len(rows) == 1 and not rows[0]["success"] and rows[0]["reason"]
+    assert "| Earth | 4200 |" in (tmp_path / "gravity.md").read_text()
+    assert "FAILED (" in (tmp_path / "gravity.md").read_text()
