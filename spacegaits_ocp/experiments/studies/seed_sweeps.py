@@ -58,12 +58,14 @@ LABELS = {"design.k": "k [N/m]", "environment.body": "body", "environment.slope"
 @dataclass(frozen=True)
 class Panel:
     """One sweep of a study: its settings (the last is the chain key), the key that colours its
-    dots and the key (or None) whose values get one marker shape each."""
+    dots, the key (or None) whose values get one marker shape each, and further problem changes
+    of its cases (or None)."""
 
     name: str
     settings: tuple
     colour: str
     marker: str | None = None
+    changes: dict | None = None
 
     @property
     def keys(self) -> list[str]:
@@ -102,7 +104,10 @@ STUDIES = {
         Panel("leg_length", (Setting("design.l0", (0.30, 0.29, 0.28, 0.27, 0.26, 0.25, 0.24)),), "design.l0"),
         Panel("gravity", (Setting("environment.gravity", (12.0, 9.81, 8.0, 6.0, 3.71, 2.5, 1.62)),),
               "environment.gravity"),
-        Panel("body_mass", (Setting("robot.body_mass", (7.0, 8.0, 9.22, 10.5, 12.0, 13.5)),), "robot.body_mass"),
+        # the body mass is compiled into the interval kernels: a new C compile per mass, minutes on a
+        # shared machine, against seconds of interpreted evaluation for this panel's six solves
+        Panel("body_mass", (Setting("robot.body_mass", (7.0, 8.0, 9.22, 10.5, 12.0, 13.5)),), "robot.body_mass",
+              changes={"solver.compile": "never"}),
         Panel("speed", (Setting("gait.speed", (0.6, 0.8, 1.0, 1.2, 1.4, 1.7, 2.0)),), "gait.speed"),
         Panel("apex_height", (Setting("gait.apex_height", (0.32, 0.33, 0.34, 0.35, 0.36, 0.38, 0.40)),),
               "gait.apex_height"),
@@ -120,7 +125,7 @@ def sweep_base(changes: dict | None = None):
 def with_grid(study: Study, grid: dict) -> Study:
     """``study`` with some keys' values replaced (``{key: values}``; a reduced grid for tests)."""
     panels = tuple(Panel(p.name, tuple(Setting(s.key, tuple(grid.get(s.key, s.values))) for s in p.settings),
-                         p.colour, p.marker) for p in study.panels)
+                         p.colour, p.marker, p.changes) for p in study.panels)
     return Study(study.name, study.figure, study.title, panels, study.cases_of)
 
 
@@ -210,12 +215,13 @@ def run_study(name: str, results: Path = Path("results/sweeps"), workers: int = 
     outs = [results / f"{study.cases_name}_cases" / p.name for p in study.panels]
     if solve and workers > 1 and len(study.panels) > 1:  # one chain per panel: the panels side by side
         with ProcessPoolExecutor(max_workers=min(workers, len(outs))) as pool:
-            futs = [pool.submit(_solve_panel, base, p, out, 1, progress) for p, out in zip(study.panels, outs)]
+            futs = [pool.submit(_solve_panel, _panel_base(base, p), p, out, 1, progress)
+                    for p, out in zip(study.panels, outs)]
             for f in futs:
                 f.result()
     elif solve:
         for p, out in zip(study.panels, outs):
-            _solve_panel(base, p, out, workers, progress)
+            _solve_panel(_panel_base(base, p), p, out, workers, progress)
     for panel, out in zip(study.panels, outs):
         sweep_rows = _panel_rows(panel, out)
         panel_rows = [point_row(study, panel, base, r) for r in sweep_rows]
@@ -242,6 +248,10 @@ def run_study(name: str, results: Path = Path("results/sweeps"), workers: int = 
         plot_relative_stiffness_contour(rows, results / "relative_stiffness_contour.png")
     write_trends(results)
     return rows
+
+
+def _panel_base(base, panel: Panel):
+    return base.with_changes(panel.changes) if panel.changes else base
 
 
 def _solve_panel(base, panel: Panel, out: Path, workers: int, progress) -> None:

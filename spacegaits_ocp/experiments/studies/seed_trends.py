@@ -179,21 +179,49 @@ def why(trend: Trend, m: Measure) -> str:
     lo, hi = min(m.y), max(m.y)
     what = NAMES[trend.y]
     if trend.sign == 0:
-        return (f"{what} spans {_p(lo)}-{_p(hi)} % over d {min(m.x):g}-{max(m.x):g} m "
+        return (f"{what} spans {_p(lo)}-{_p(hi)} % over d {_x(min(m.x))}-{_x(max(m.x))} m "
                 f"(first to last {100 * m.first_last:+.1f} points)")
     if hi - lo < 0.005:
         return (f"{what} stays at {_p(lo)}-{_p(hi)} %: the optimised stride keeps the same footfall "
                 "timing whatever the value")
     if m.ends:
-        per = "; ".join(f"{lv if isinstance(lv, str) else format(lv, 'g')}: {_p(a)} -> {_p(b)}"
+        per = "; ".join(f"{lv if isinstance(lv, str) else _x(lv)}: {_p(a)} -> {_p(b)}"
                         for lv, (a, b) in m.ends.items())
-        return (f"{what} from the lowest to the highest {trend.x} ({min(m.x):g} -> {max(m.x):g}) at each "
+        return (f"{what} from the lowest to the highest {trend.x} ({_x(min(m.x))} -> {_x(max(m.x))}) at each "
                 f"{trend.within.rpartition('.')[2]}: {per} %")
     if m.verdict == "holds":
-        return f"{what} goes {_p(m.y[0])} -> {_p(m.y[-1])} % over {trend.x} {m.x[0]:g} -> {m.x[-1]:g}"
+        return f"{what} goes {_p(m.y[0])} -> {_p(m.y[-1])} % over {trend.x} {_x(m.x[0])} -> {_x(m.x[-1])}"
+    if math.isfinite(m.rho) and m.rho * trend.sign < 0:
+        return (f"{what} goes {_p(m.y[0])} -> {_p(m.y[-1])} % over {trend.x} {_x(m.x[0])} -> {_x(m.x[-1])}: "
+                "the other way")
     turn = int(np.argmax(m.y) if trend.sign > 0 else np.argmin(m.y))
-    return (f"{what} goes {_p(m.y[0])} -> {_p(m.y[-1])} % over {trend.x} {m.x[0]:g} -> {m.x[-1]:g}, "
-            f"not monotone (extreme {_p(m.y[turn])} % at {trend.x} = {m.x[turn]:g})")
+    return (f"{what} goes {_p(m.y[0])} -> {_p(m.y[-1])} % over {trend.x} {_x(m.x[0])} -> {_x(m.x[-1])}, "
+            f"not monotone (extreme {_p(m.y[turn])} % at {trend.x} = {_x(m.x[turn])})")
+
+
+def context(trend: Trend, rows: list[dict]) -> str:
+    """What else the panel shows when a trend does not hold: for the phase relationship its
+    coupling to the duty factor, and how the cost moves over the swept value."""
+    ok = sorted(((float(r[trend.x]), r) for r in rows if r.get("panel") == trend.panel
+                 and r.get("success") in (True, "True") and isinstance(r.get(DF), (int, float))
+                 and isinstance(r.get(PR), (int, float))), key=lambda p: p[0])
+    if len(ok) < 3:
+        return ""
+    out = []
+    if trend.y == PR:
+        near = [r[PR] - r[DF] for _, r in ok if abs(r[PR] - r[DF]) < 0.05]
+        if len(near) >= len(ok) / 2:
+            out.append(f"in {len(near)} of {len(ok)} strides the fore pair touches down as the hind pair lifts "
+                       f"off (PR - duty = {100 * min(near):+.1f} to {100 * max(near):+.1f} points), so the phase "
+                       f"relationship follows the duty factor (rho(duty, PR) = "
+                       f"{_rho(spearman([r[DF] for _, r in ok], [r[PR] for _, r in ok]))})")
+    costs = [(x, r.get("cost")) for x, r in ok if isinstance(r.get("cost"), (int, float))]
+    if costs:
+        lo, hi = costs[0], costs[-1]
+        at = [c for x, c in costs if x == lo[0]], [c for x, c in costs if x == hi[0]]
+        out.append(f"the cost moves instead: {min(at[0]):.3g}-{max(at[0]):.3g} at {trend.x} = {_x(lo[0])}, "
+                   f"{min(at[1]):.3g}-{max(at[1]):.3g} at {_x(hi[0])}")
+    return "; ".join(out)
 
 
 #: Why the optimised strides can differ from the seed's simulated motions (trends.md's notes).
@@ -202,9 +230,13 @@ NOTES = (
     "here each dot is the energy-optimal periodic stride at that setting (the controller, initial "
     "state and footfall timing re-optimised per point), so a trend that comes from the seed's "
     "controller rather than from the mechanics need not reappear."),
-    ("The sagittal bound's phase relationship is that of the fore pair after the hind pair; a "
-    "periodic optimised bound with equal fore and hind stances sits near 50 %, and the slope or "
-    "speed moves it only when the optimum changes the pairing of the stances."),
+    ("The phase relationship is the fore pair's touchdown after the hind pair's, in % of the stride: a "
+     "bound whose fore pair lands as the hind pair lifts off has a phase relationship close to its duty "
+     "factor, one with a flight between the two stances up to 50 %; where a phase-relationship trend fails, "
+     "the why column says which of the two the strides are."),
+    ("environment.slope tilts gravity in the model's ground-normal coordinates (docs/problem_files.md): on "
+     "rigid ground the level stride's footfall timing stays feasible uphill, and the hip torques pay for the "
+     "climb (the cost column of slope_stiffness.md)."),
 )
 
 
@@ -242,7 +274,11 @@ def write_trends(results: Path) -> Path:
         if sim:
             s = measure(t, rows, simulated=True)
             cells += [str(s.n), _rho_cell(s, t.within), s.verdict]
-        cells.append(why(t, m))
+        reason = why(t, m)
+        if m.verdict in ("does not hold", "holds weakly"):
+            more = context(t, rows)
+            reason += f"; {more}" if more else ""
+        cells.append(reason)
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", _r_range(data.get("relative_stiffness")), "", "## Notes", ""] + [f"- {n}" for n in NOTES] + [""]
     path = results / "trends.md"
@@ -250,15 +286,22 @@ def write_trends(results: Path) -> Path:
     return path
 
 
+def _x(v) -> str:
+    return v if isinstance(v, str) else f"{v:.4g}"
+
+
 def _points(t: Trend, m: Measure) -> str:
+    """The measured values: each x (pooled over a second swept value: the range of y at each x;
+    more than 8 distinct x: five of them, evenly through the sorted list)."""
     if m.n == 0:
         return "-"
-    if m.n > 8:  # pooled over a second swept value: the range per x value
-        by: dict[float, list[float]] = {}
-        for x, y in zip(m.x, m.y):
-            by.setdefault(x, []).append(y)
-        return "; ".join(f"{x:g}: {_p(min(v))}-{_p(max(v))}" for x, v in sorted(by.items()))
-    return "; ".join(f"{x:g}: {_p(y)}" for x, y in zip(m.x, m.y))
+    by: dict[float, list[float]] = {}
+    for x, y in zip(m.x, m.y):
+        by.setdefault(x, []).append(y)
+    items = sorted(by.items())
+    if len(items) > 8:
+        items = [items[i] for i in np.linspace(0, len(items) - 1, 5).round().astype(int)]
+    return "; ".join(f"{_x(x)}: {_p(min(v))}" + (f"-{_p(max(v))}" if len(v) > 1 else "") for x, v in items)
 
 
 def _r_range(rows: list[dict] | None) -> str:
