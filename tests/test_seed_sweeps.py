@@ -10,8 +10,8 @@ import pytest
 
 from spacegaits_ocp.experiments.studies import PARTS, RESULTS_DIRS, SWEEP_PARTS
 from spacegaits_ocp.experiments.studies.common import read_rows
-from spacegaits_ocp.experiments.studies.seed_sweeps import run_study
-from spacegaits_ocp.experiments.studies.seed_trends import TRENDS, measure, spearman, verdict
+from spacegaits_ocp.experiments.studies.seed_sweeps import STUDIES, run_study, with_grid
+from spacegaits_ocp.experiments.studies.seed_trends import TRENDS, context, measure, spearman, verdict
 
 #: A reduced gravity study: Earth, three stiffnesses (a chain from the stiff end), coarse mesh.
 GRID = {"environment.body": ("Earth",), "design.k": (8500.0, 7000.0, 5600.0)}
@@ -69,3 +69,22 @@ def test_a_failed_solve_is_a_failed_row(tmp_path):
     assert len(rows) == 1 and not rows[0]["success"] and rows[0]["reason"]
     assert "| Earth | 4200 |" in (tmp_path / "gravity.md").read_text()
     assert "FAILED (" in (tmp_path / "gravity.md").read_text()
+
+
+def test_a_failed_phase_trend_says_that_the_phase_follows_the_duty_factor():
+    trend = next(t for t in TRENDS if t.panel == "speed" and t.y == "phase_relationship")
+    rows = [{"panel": "speed", "success": True, "speed": v, "duty_factor": 0.4 - 0.05 * v,
+             "phase_relationship": 0.414 - 0.05 * v, "cost": 1.0 + v} for v in (0.6, 1.0, 1.4, 2.0)]
+    m = measure(trend, rows)
+    assert m.rho == pytest.approx(-1.0) and m.verdict == "does not hold"
+    text = context(trend, rows)
+    assert "4 of 4 strides" in text and "+1.4 to +1.4 points" in text and "1.6-1.6 at speed = 0.6" in text
+
+
+def test_panel_changes_survive_a_reduced_grid():
+    study = STUDIES["design_parameters"]
+    mass = next(p for p in study.panels if p.name == "body_mass")
+    assert mass.changes == {"solver.compile": "never"}
+    reduced = with_grid(study, {"robot.body_mass": (8.0, 9.0)})
+    mass = next(p for p in reduced.panels if p.name == "body_mass")
+    assert mass.changes == {"solver.compile": "never"} and mass.settings[0].values == (8.0, 9.0)
