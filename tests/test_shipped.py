@@ -26,7 +26,7 @@ PROBLEMS = ["biped_J1_k0", "biped_J1_kfree", "biped_J1_kfree_robust", "biped_J2_
             "biped_hzd_J3_kfree", "biped_hzd_seed_J1_k0", "biped_hzd_seed_J1_kfree", "biped_hzd_seed_J2_k0",
             "biped_hzd_seed_J2_kfree", "biped_hzd_seed_J3_k0", "biped_hzd_seed_J3_kfree", "quadruped_coronal_pace",
             "quadruped_earth_bound_fixed", "quadruped_earth_bound_robust", "quadruped_earth_design",
-            "quadruped_earth_seed_design",
+            "quadruped_earth_seed_design", "quadruped_gait_map",
             "quadruped_itokawa_hop", "quadruped_mars_bound_robust", "quadruped_mars_design", "quadruped_mars_seed_design", "quadruped_moon_bound",
             "quadruped_moon_pronk", "quadruped_passive_bound", "quadruped_slope10_bound", "study_pose_J1_kfree",
             "study_pose_J2_kfree"]

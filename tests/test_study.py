@@ -295,11 +295,12 @@ def test_fig2_chain_solves_each_k_once_from_its_neighbour(tmp_path, monkeypatch)
 @pytest.mark.parametrize("part", PARTS)
 def test_study_part_regenerates_from_the_problem_files(part, tmp_path, monkeypatch):
     """The full study part (tens of minutes, more for the comparison it needs first): every part
-    but fig2_hzd reads the Table II optima of `spacegaits compare`, solved here into tmp_path."""
+    but fig2_hzd and gait_map reads the Table II optima of `spacegaits compare`, solved here into
+    tmp_path."""
     from spacegaits_ocp.experiments.compare import run_comparison
 
     monkeypatch.chdir(ROOT)
-    if part != "fig2_hzd":
+    if part not in ("fig2_hzd", "gait_map"):
         run_comparison(load(PROBLEM_DIR / "biped_J1_kfree.toml"), tmp_path, plots="none")
     out = parts.run(part, tmp_path, workers=1, progress=None)
     assert (tmp_path / f"{part}.md").is_file() and (tmp_path / f"{part}.png").is_file()

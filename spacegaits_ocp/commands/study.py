@@ -1,32 +1,41 @@
-"""``spacegaits study fig2|fig2_hzd|gamma|pose``: one part of the seed's biped study, regenerated.
+"""``spacegaits study fig2|fig2_hzd|gamma|pose|gait_map``: one part of a study, regenerated.
 
 ``fig2``: optimal cost at fixed k (0 to 7000 N/m) for J1, J2, J3, normalised by k = 0, with the
 jointly optimised k of comparison.csv (free collocation); ``fig2_hzd``: the same by hybrid zero
 dynamics (the seed's method; 0 to 25 kN/m, its own k = 0 and k-free optima, about a minute with
 ``--workers 2``); ``gamma``: J3 with k free over gamma 0.001 to 0.01; ``pose``: k free with the
-fixed double-support pose.  Writes RESULTS/<part>.md, .csv and .png (RESULTS default
-results/biped/, which must hold comparison.csv from ``spacegaits compare`` except for fig2_hzd);
-finished cases are read back (per-case directories: fig2_cases/, fig2_sweep/cases/,
-fig2_hzd_cases/, gamma_cases/).  Exit code 0 when every case succeeded, 1 otherwise.
+fixed double-support pose; ``gait_map`` (the quadruped, issue #14): for every body but Jupiter and
+the speeds 0.25 to 3 m/s below its escape velocity, bound, bound_double and pronk with the
+design free, ranked by J2 (continuation along speed; 117 cases, about half an hour with
+``--workers 2``).  Writes RESULTS/<part>.md, .csv and .png (RESULTS default results/biped/,
+which must hold comparison.csv from ``spacegaits compare`` except for fig2_hzd; gait_map:
+results/sweeps/); finished cases are read back (per-case directories: fig2_cases/,
+fig2_sweep/cases/, fig2_hzd_cases/, gamma_cases/, gait_map_cases/).  Exit code 0 when every case
+succeeded, 1 otherwise.
 """
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from spacegaits_ocp.commands.arguments import int_at_least
-from spacegaits_ocp.experiments.studies import PARTS  # the names only: the package's __init__ imports nothing
+
+# the names only: the package's __init__ imports nothing
+from spacegaits_ocp.experiments.studies import DEFAULT_RESULTS, PARTS
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser("study", help="the seed's biped study: fig2, fig2_hzd, gamma or pose",
+    parser = subparsers.add_parser("study", help="a study: the seed's biped (fig2, fig2_hzd, gamma, pose) or "
+                                   "the quadruped's gait map (gait_map)",
                                    description=__doc__.splitlines()[0])
     parser.add_argument("part", choices=PARTS)
-    parser.add_argument("--results", metavar="DIR", default="results/biped",
-                        help="results directory with comparison.csv (default results/biped)")
+    parser.add_argument("--results", metavar="DIR", default=None,
+                        help="results directory (default per part: results/biped, which must hold "
+                             "comparison.csv, for fig2, fig2_hzd, gamma and pose; results/sweeps for gait_map)")
     parser.add_argument("--workers", type=int_at_least("--workers", 1), default=1,
-                        help="fig2: cases solved at once, fig2_hzd: costs solved at once (processes; "
-                             "default 1)")
+                        help="fig2, gait_map: cases (chains) solved at once, fig2_hzd: costs solved at once "
+                             "(processes; default 1)")
     parser.add_argument("--no-solve", action="store_true",
                         help="only rewrite the tables and plots from the cases on disk")
     parser.set_defaults(run=run)
@@ -35,11 +44,18 @@ def register(subparsers) -> None:
 def run(args) -> int:
     # imported here: keeps `spacegaits --help` and the other sub-commands from loading the studies
     from spacegaits_ocp.experiments.studies.parts import run as run_study
+    from spacegaits_ocp.experiments.sweep import SweepInterrupted
     from spacegaits_ocp.solve import default_progress
 
-    out = run_study(args.part, Path(args.results), workers=args.workers, solve=not args.no_solve,
-                    progress=default_progress)
+    results = Path(DEFAULT_RESULTS[args.part] if args.results is None else args.results)
+    try:
+        out = run_study(args.part, results, workers=args.workers, solve=not args.no_solve,
+                        progress=default_progress)
+    except SweepInterrupted as stop:  # gait_map: its md, csv and png show the finished cases
+        print(f"study {args.part} {stop}: {results}/{args.part}.md shows the finished cases; run the same "
+              "command again to resume", file=sys.stderr)
+        return 128 + stop.signum
     ok = [bool(c.success.all()) if args.part in ("fig2", "fig2_hzd") else bool(c.success) for c in out]
     print(f"study {args.part}: {len(out)} result(s), {ok.count(False)} with failed cases; "
-          f"{args.results}/{args.part}.md")
+          f"{results}/{args.part}.md")
     return 0 if all(ok) else 1

@@ -16,7 +16,9 @@ one from its predecessor's solution *as stored in the predecessor's result direc
 (:func:`~spacegaits_ocp.records.read_solution`) and, when ``starts`` is given, from that many
 cold starts too, the better kept.  Hence a case's result depends only on the file, the values
 and the chain, never on the worker count, the completion order or where a resumed run
-restarted.  ``cold = True``: every case on its own.  A case whose solve raises is recorded
+restarted.  ``rescue = True``: a later case whose start from its predecessor fails is also
+solved from its own cold starts (the better kept; mode ``"chain+rescue"`` in its marker).
+``cold = True``: every case on its own.  A case whose solve raises is recorded
 with the reason; the next case of its chain is then solved as a first one.
 
 Finished work is never lost: ``sweep.csv`` is rewritten after every finished case,
@@ -53,8 +55,9 @@ from spacegaits_ocp.records import read_solution, write_result
 from spacegaits_ocp.solve.continuation import problem_chain
 
 EXECUTORS = ("local", "dask")
-#: The two modes of a study (the ``mode`` of a case's marker).
-CHAIN, COLD = "chain", "cold"
+#: The modes of a study (the ``mode`` of a case's marker): chained, chained with cold starts
+#: where the predecessor's start fails, every case on its own.
+CHAIN, RESCUE, COLD = "chain", "chain+rescue", "cold"
 #: How often the parent looks for finished cases of the running chains [s].
 POLL = 0.25
 
@@ -331,7 +334,8 @@ def _solve_part(problems, dirs, first: int, prev: Path | None, starts, seed, plo
         start = read_solution(prev, problems[first], source=str(prev), key="solution.json") \
             if prev is not None else None
         problem_chain(problems[first:], cold_first=starts, cold_rest=starts if starts is not None else 0,
-                      progress=None, start=start, start_of=start_of, done=done, seed=seed, workers=1)
+                      progress=None, start=start, start_of=start_of, done=done, rescue=mode == RESCUE,
+                      seed=seed, workers=1)
         return len(problems)
     except Exception as err:  # noqa: BLE001 -- any failure of a case is recorded; the sweep goes on
         j = first + len(solved)
@@ -358,7 +362,7 @@ def write_csv(rows: list[dict], path: Path) -> None:
 def run_sweep(base: Problem, settings: list[Setting], out_dir: Path, workers: int = 1,
               starts: int | None = None, seed: int | None = None, plots: bool | str = False,
               executor: str = "local", scheduler: str | None = None, progress=None,
-              chain: str | None = None, cold: bool = False) -> SweepResult:
+              chain: str | None = None, cold: bool = False, rescue: bool = False) -> SweepResult:
     """Solve every case (its chains in ``workers`` processes, or on a dask cluster) and write
     sweep.csv.
 
@@ -386,6 +390,9 @@ def run_sweep(base: Problem, settings: list[Setting], out_dir: Path, workers: in
         The key along which the cases form chains (default: the last setting's).
     cold : bool
         Every case on its own (no continuation).
+    rescue : bool
+        A chained case whose start from its predecessor fails is also solved from its own cold
+        starts (:func:`~spacegaits_ocp.solve.continuation.problem_chain`); not with ``cold``.
 
     Raises
     ------
@@ -395,7 +402,9 @@ def run_sweep(base: Problem, settings: list[Setting], out_dir: Path, workers: in
     if executor not in EXECUTORS:
         raise InputError("command line", "--executor", executor, "one of " + ", ".join(EXECUTORS))
     groups = chains(settings, chain, cold)
-    mode = COLD if cold else CHAIN
+    if cold and rescue:
+        raise InputError("command line", "--cold", "with rescue", "rescue only for chained cases")
+    mode = COLD if cold else (RESCUE if rescue else CHAIN)
     total = sum(len(g) for g in groups)
     # every case validated (a bad value raises here) before any is solved
     problems = {c.index: case_problem(base, c) for g in groups for c in g}

@@ -90,3 +90,58 @@ def plot_pose(rows, path: Path) -> Path:
     ax.legend(fontsize=7)
     ax.grid(True, axis="y", lw=0.3)
     return save_figure(fig, path)
+
+
+#: Colours of the contact sequences in the gait map.
+SEQUENCE_COLOURS = {"bound": "tab:blue", "bound_double": "tab:green", "pronk": "tab:orange"}
+
+
+def plot_gait_map(cells: dict, bodies: list, sequences: tuple, path: Path) -> Path:
+    """The gait-selection map: bodies (rows) against speed (columns, every speed of any body),
+    each cell coloured by its winning sequence and annotated with its J2.
+
+    ``cells``: ``{(body, speed): (winner or None, J2 or None, failed sequences, any solved)}``;
+    a cell without a winner is white: "none converged" (or "not solved"); a speed that is not
+    in a body's grid is left grey."""
+    speeds = sorted({v for _, v in cells})
+    fig, axes = new_figure(1, 1, width=max(6.0, 1.05 * len(speeds) + 2.0), height=0.62 * len(bodies) + 1.6)
+    ax = axes[0, 0]
+    for i, body in enumerate(bodies):
+        for j, v in enumerate(speeds):
+            y = len(bodies) - 1 - i
+            if (body, v) not in cells:
+                ax.add_patch(_rect(j, y, "0.88", hatch="//"))
+                continue
+            winner, J2, failed, solved = cells[(body, v)]
+            if winner is None:
+                ax.add_patch(_rect(j, y, "white"))
+                ax.text(j + 0.5, y + 0.5, "none\nconverged" if solved else "not\nsolved", ha="center",
+                        va="center", fontsize=7, color="tab:red" if solved else "0.4")
+                continue
+            ax.add_patch(_rect(j, y, SEQUENCE_COLOURS.get(winner, "0.6")))
+            note = f"\n({failed} failed)" if failed else ""
+            ax.text(j + 0.5, y + 0.5, f"{J2:.3g}{note}", ha="center", va="center", fontsize=7.5,
+                    color="white" if winner != "pronk" else "black")
+    ax.set_xlim(0, len(speeds))
+    ax.set_ylim(0, len(bodies))
+    ax.set_xticks(np.arange(len(speeds)) + 0.5, [f"{v:g}" for v in speeds])
+    ax.set_yticks(np.arange(len(bodies)) + 0.5, list(reversed(bodies)))
+    ax.set_xlabel("speed [m/s] (hatched: not in that body's grid)")
+    ax.set_title("Gait-selection map: the sequence of least J2 (mechanical cost of transport, in the cells)",
+                 fontsize=9)
+    from matplotlib.patches import Patch
+
+    handles = [Patch(color=SEQUENCE_COLOURS.get(s, "0.6"), label=s) for s in sequences]
+    handles.append(Patch(facecolor="white", edgecolor="0.3", label="none converged / not solved"))
+    ax.legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.22),
+              ncol=len(handles), frameon=False)
+    ax.tick_params(length=0)
+    for spine in ax.spines.values():
+        spine.set_visible(False)
+    return save_figure(fig, path)
+
+
+def _rect(x: float, y: float, colour, hatch: str | None = None):
+    from matplotlib.patches import Rectangle
+
+    return Rectangle((x, y), 1.0, 1.0, facecolor=colour, edgecolor="white", lw=1.5, hatch=hatch)

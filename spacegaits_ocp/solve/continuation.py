@@ -174,7 +174,7 @@ class ProblemStep:
 
 
 def problem_chain(problems, cold_first: int | None = 1, cold_rest: int | None = 1, progress=None, start=None,
-                  start_of=None, done=None, **solve_options) -> list[ProblemStep]:
+                  start_of=None, done=None, rescue: bool = False, **solve_options) -> list[ProblemStep]:
     """Solve ``problems`` in order, each from the predecessor's solution and from its own cold
     starts, keeping the better (:func:`better`).
 
@@ -201,6 +201,11 @@ def problem_chain(problems, cold_first: int | None = 1, cold_rest: int | None = 
         exactly as the uninterrupted one).
     done : callable, optional
         ``done(i, step)``, called when point ``i`` is solved (before ``start_of``).
+    rescue : bool
+        A point whose start from the predecessor fails (IPOPT or the checks) and that had no
+        cold solve (``cold_rest = 0``) is solved from ``cold_first`` cold starts as well, the
+        better kept: one failed point (e.g. an infeasible first point) does not fail the rest
+        of the chain, and a chain that succeeds pays nothing for it.
     solve_options
         Further options of both solves (``seed``, ``workers``).
     """
@@ -216,6 +221,8 @@ def problem_chain(problems, cold_first: int | None = 1, cold_rest: int | None = 
         # cost (which would first pull the predecessor's optimum towards another cost's)
         warm = local_solve(prob, starts=0, warm=prev, progress=progress, **solve_options) \
             if prev is not None else None
+        if rescue and cold is None and warm is not None and not warm.success:
+            cold = solve(prob, starts=cold_first, progress=progress, **solve_options)
         kept = better(cold, warm, prob.cost)
         source = "continuation" if kept is warm else f"cold {kept.solution.solver.start_index}"
         step = ProblemStep(kept, source, sum(r.solution.solver.iterations for r in (cold, warm) if r is not None))

@@ -6,7 +6,9 @@
 - ``fig2_hzd`` (:mod:`.fig2_hzd`): the same by hybrid zero dynamics, the seed's method (needs no
   ``comparison.csv``);
 - ``gamma`` (:mod:`.gamma`): the J3 weight, J3 with k free over gamma, as a continuation;
-- ``pose`` (:mod:`.pose`): the fixed double-support pose with k free for J1 and J2.
+- ``pose`` (:mod:`.pose`): the fixed double-support pose with k free for J1 and J2;
+- ``gait_map`` (:mod:`.gait_map`, not the seed's: issue #14): the quadruped's gait-selection map,
+  the contact sequence of least J2 by body and speed (into ``results/sweeps/`` by default).
 
 Each part writes ``RESULTS/<part>.md`` (table and the seed's finding in numbers),
 ``RESULTS/<part>.csv`` and ``RESULTS/<part>.png``.  What they share: :mod:`.common` (the costs,
@@ -17,4 +19,7 @@ resume).  The continuation order over a grid comes from
 """
 
 #: The parts of the study, in the order of ``spacegaits study --help``.
-PARTS = ("fig2", "fig2_hzd", "gamma", "pose")
+PARTS = ("fig2", "fig2_hzd", "gamma", "pose", "gait_map")
+#: Each part's default results directory (``spacegaits study --results``).
+DEFAULT_RESULTS = {"fig2": "results/biped", "fig2_hzd": "results/biped", "gamma": "results/biped",
+                   "pose": "results/biped", "gait_map": "results/sweeps"}

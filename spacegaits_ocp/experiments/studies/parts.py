@@ -6,27 +6,30 @@ import os
 from pathlib import Path
 
 from spacegaits_ocp.errors import InputError
-from spacegaits_ocp.experiments.studies import PARTS
+from spacegaits_ocp.experiments.studies import DEFAULT_RESULTS, PARTS
 from spacegaits_ocp.experiments.studies.common import known_optima
 from spacegaits_ocp.experiments.studies.fig2 import run_fig2
 from spacegaits_ocp.experiments.studies.fig2_hzd import run_fig2_hzd
+from spacegaits_ocp.experiments.studies.gait_map import run_gait_map
 from spacegaits_ocp.experiments.studies.gamma import run_gamma
 from spacegaits_ocp.experiments.studies.pose import run_pose
 
 
-def run(part: str, results: Path = Path("results/biped"), workers: int = 1, solve: bool = True,
+def run(part: str, results: Path | None = None, workers: int = 1, solve: bool = True,
         progress=print) -> list:
     """Run one part of the study (:data:`~spacegaits_ocp.experiments.studies.PARTS`) into
-    ``results``; returns its curves (fig2, fig2_hzd), points (gamma) or rows (pose).
+    ``results``; returns its curves (fig2, fig2_hzd), points (gamma), rows (pose) or cases
+    (gait_map).
 
     Parameters
     ----------
     part : str
-    results : path
-        The results directory; except for fig2_hzd it must hold the Table II optima of
+    results : path, optional
+        The results directory (default :data:`~spacegaits_ocp.experiments.studies.DEFAULT_RESULTS`
+        of the part); except for fig2_hzd and gait_map it must hold the Table II optima of
         ``spacegaits compare`` (comparison.csv or its case directories).
     workers : int
-        fig2: cases solved at once; fig2_hzd: costs solved at once (processes).
+        fig2, gait_map: cases (chains) solved at once; fig2_hzd: costs solved at once (processes).
     solve : bool
         False: only rewrite the tables and plots from the cases on disk.
     progress : callable, optional
@@ -34,7 +37,9 @@ def run(part: str, results: Path = Path("results/biped"), workers: int = 1, solv
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     if part not in PARTS:
         raise InputError("command line", "part", part, "one of " + ", ".join(PARTS))
-    results = Path(results)
+    results = Path(DEFAULT_RESULTS[part] if results is None else results)
+    if part == "gait_map":  # self-contained: the quadruped, no Table II optima
+        return run_gait_map(results, workers=workers, solve=solve, progress=progress)
     if part == "fig2_hzd":  # self-contained: solves its own k = 0 and k-free HZD optima
         return run_fig2_hzd(results, workers=workers, solve=solve, progress=progress)
     if not known_optima(results):
