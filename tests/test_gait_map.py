@@ -111,8 +111,8 @@ def test_a_reduced_map_is_solved_ranked_and_keeps_failed_and_unsolved_cases(tmp_
     missing = next(r for r in rows if float(r["speed"]) == 0.5 and r["sequence"] == "bound")
     assert missing["status"] == missing["reason"] == gait_map.NOT_SOLVED
     text = (tmp_path / "gait_map.md").read_text()
-    assert "`spacegaits study gait_map`" in text and "failed checks: made up by the test (1): Moon" in text
-    assert "1 not solved" in text and "## Regeneration" in text
+    assert "`spacegaits study gait_map`" in text and "failed checks: made up by the test (1): Moon: " in text
+    assert "1 not solved" in text and "- not solved (1): Moon 1" in text and "## Regeneration" in text
 
 
 def test_the_study_command_writes_the_map_into_results_sweeps_by_default(tmp_path, monkeypatch):

@@ -133,7 +133,7 @@ def plot_gait_map(cells: dict, bodies: list, sequences: tuple, path: Path) -> Pa
 
     handles = [Patch(color=SEQUENCE_COLOURS.get(s, "0.6"), label=s) for s in sequences]
     handles.append(Patch(facecolor="white", edgecolor="0.3", label="none converged / not solved"))
-    ax.legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.22),
+    ax.legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.1),
               ncol=len(handles), frameon=False)
     ax.tick_params(length=0)
     for spine in ax.spines.values():

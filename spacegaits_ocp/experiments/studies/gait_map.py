@@ -203,6 +203,32 @@ def _add_run(results: Path, elapsed: float, solved: int, workers: int) -> None:
                                                    "workers": workers}], indent=1))
 
 
+def findings(cases: list[MapCase], bounds: dict) -> list[str]:
+    """The map in numbers: wins per sequence, and how often the optimal design sits at a bound
+    (``bounds``: {"k": (min, max), ...} of the base problem)."""
+    win = winners(cases)
+    counts: dict[str, int] = {}
+    for (body, speed), w in win.items():
+        solved = any(c.solved for c in cases if c.body == body and c.speed == speed)
+        label = w.sequence if w else ("none converged" if solved else "not solved")
+        counts[label] = counts.get(label, 0) + 1
+    lines = ["## Findings", "",
+             "Cells won: " + ", ".join(f"{seq} {n}" for seq, n in sorted(counts.items(), key=lambda t: -t[1]))
+             + f" (of {len(win)} cells).", ""]
+    ok = [c for c in cases if c.success]
+    at = []
+    for name, (lo, hi) in bounds.items():
+        vals = [c.row.get(f"design.{name}") for c in ok]
+        vals = [v for v in vals if isinstance(v, float)]
+        tol = 1e-3 * max(abs(hi), 1e-9)
+        n_lo, n_hi = sum(abs(v - lo) <= tol for v in vals), sum(abs(v - hi) <= tol for v in vals)
+        at.append(f"{name} at its lower bound {lo:g} in {n_lo}, at its upper bound {hi:g} in {n_hi}")
+    if ok and at:
+        lines += [f"The optimal design of the {len(ok)} successful cases: " + "; ".join(at)
+                  + " (a design at a bound: the bound, not the physics, sets that optimum).", ""]
+    return lines
+
+
 def map_markdown(cases: list[MapCase], grid: dict, settings: dict, runs: list[dict]) -> str:
     """gait_map.md: the map (winner and J2 per cell), every case, what failed and why, the
     settings and the regeneration command with its wall time."""
@@ -234,11 +260,14 @@ def map_markdown(cases: list[MapCase], grid: dict, settings: dict, runs: list[di
             if w is None:
                 cells.append("not solved" if all(not c.solved for c in group) else "**none converged**")
             else:
-                bad = sum(not c.success for c in group)
-                cells.append(f"**{w.sequence}** {fmt(w.J2)}" + (f" ({bad} failed)" if bad else ""))
+                bad = sum(c.solved and not c.success for c in group)
+                open_ = sum(not c.solved for c in group)
+                notes = [f"{bad} failed"] * bool(bad) + [f"{open_} not solved"] * bool(open_)
+                cells.append(f"**{w.sequence}** {fmt(w.J2)}" + (f" ({', '.join(notes)})" if notes else ""))
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    lines += ["", "An empty cell: the speed is not in that body's grid (at or above its escape velocity).", "",
-              "## Every case", "",
+    lines += ["", "An empty cell: the speed is not in that body's grid (at or above its escape velocity).", ""]
+    lines += findings(cases, settings.get("bounds") or {})
+    lines += ["## Every case", "",
               "| body | speed [m/s] | sequence | success | rank | J2 | J1 | k [N/m] | l0 [m] | d [m] | wall [s] | reason |",
               "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for c in cases:
@@ -256,7 +285,14 @@ def map_markdown(cases: list[MapCase], grid: dict, settings: dict, runs: list[di
         for c in failed:
             reasons.setdefault(c.reason, []).append(c)
         for reason, group in sorted(reasons.items(), key=lambda t: -len(t[1])):
-            where = ", ".join(f"{c.body} {c.sequence} {c.speed:g}" for c in group)
+            by_body: dict[str, list[MapCase]] = {}
+            for c in group:
+                by_body.setdefault(c.body, []).append(c)
+            if reason == NOT_SOLVED:
+                where = ", ".join(f"{b} {len(g)}" for b, g in by_body.items())
+            else:
+                where = "; ".join(f"{b}: " + ", ".join(f"{c.sequence} {c.speed:g}" for c in g)
+                                  for b, g in by_body.items())
             lines.append(f"- {reason} ({len(group)}): {where}")
     lines += ["", "## Settings", "",
               (f"Base problem {GAIT_MAP_PROBLEM}: design free (k in [100, 20000] N/m, l0 in [0.20, 0.40] m, d in "
@@ -345,7 +381,7 @@ def run_gait_map(results: Path = Path("results/sweeps"), workers: int = 1, solve
                 stop = err
                 break
             solved += len(out.rows) - out.reused
-        if solved:
+        if solved or stop is not None:  # an interrupted body: its finished cases count from the next run
             _add_run(results, time.perf_counter() - clock, solved, workers)
     cases = []
     for b in chosen:
@@ -357,7 +393,8 @@ def run_gait_map(results: Path = Path("results/sweeps"), workers: int = 1, solve
     cases = rank_cases(cases)
     results.mkdir(parents=True, exist_ok=True)
     write_map_csv(csv_rows(cases, grid), results / "gait_map.csv")
-    text = map_markdown(cases, grid, {"sequences": sequences, "changes": changes}, _runs(results))
+    bounds = {v: (base["design"][f"{v}_min"], base["design"][f"{v}_max"]) for v in ("k", "l0", "d")}
+    text = map_markdown(cases, grid, {"sequences": sequences, "changes": changes, "bounds": bounds}, _runs(results))
     (results / "gait_map.md").write_text(text)
     cells = {(name, v): (w.sequence if w else None, w.J2 if w else None,
                          sum(c.solved and not c.success for c in cases if c.body == name and c.speed == v),
