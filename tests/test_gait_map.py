@@ -41,10 +41,12 @@ def test_per_body_changes_scale_the_phase_durations_and_limit_take_off_on_astero
     base = load(resolve_problem(gait_map.GAIT_MAP_PROBLEM))
     assert base["search"]["method"] == "local" and base.values[""]["cost"] == "J2"
     assert base["design"]["k_mode"] == base["design"]["l0_mode"] == base["design"]["d_mode"] == "free"
+    assert ito["gait.speed_min"] == 0.01 and "gait.speed_min" not in moon  # Itokawa's 0.05 m/s
     for b in gait_map.map_bodies():  # every case of the map is a valid problem
         for seq in gait_map.SEQUENCES:
-            base.with_changes({**gait_map.body_changes(b), "gait.sequence": seq,
-                               "gait.speed": gait_map.body_speeds(b)[-1]})
+            for v in gait_map.body_speeds(b):
+                base.with_changes({**gait_map.body_changes(b), "gait.sequence": seq, "gait.speed": v})
+    assert base["gait"]["speed_min"] == gait_map.BASE_SPEED_MIN
 
 
 def test_ranking_is_by_J2_among_the_successful_cases_only():

@@ -47,6 +47,9 @@ ESCAPE_FRACTIONS = (0.25, 0.5, 0.75)
 ESCAPE_LIMIT_BELOW = 100.0
 #: gait.duration_max of the base file at g_Earth [s]; scaled by sqrt(g_Earth / g) per body.
 DURATION_MAX_EARTH = 2.0
+#: The base file's gait.speed_min [m/s] (a fixed speed must lie above it) and the one of a body
+#: whose speeds go below it (Itokawa; as problems/quadruped_itokawa_hop.toml).
+BASE_SPEED_MIN, SPEED_MIN_LOW = 0.1, 0.01
 #: The chain key.
 CHAIN_KEY = "gait.speed"
 #: A case that no run has solved yet.
@@ -69,14 +72,18 @@ def body_speeds(body: CelestialBody, speeds=SPEEDS) -> tuple[float, ...]:
     return below or tuple(round(f * body.escape_velocity, 12) for f in ESCAPE_FRACTIONS)
 
 
-def body_changes(body: CelestialBody) -> dict:
+def body_changes(body: CelestialBody, speeds=SPEEDS) -> dict:
     """The per-body changes of the base problem: the body, ``gait.duration_max`` =
-    DURATION_MAX_EARTH sqrt(g_Earth / g) (rounded up to 3 significant digits) and
-    ``gait.escape_limit`` below :data:`ESCAPE_LIMIT_BELOW`."""
+    DURATION_MAX_EARTH sqrt(g_Earth / g) (rounded up to 3 significant digits),
+    ``gait.escape_limit`` below :data:`ESCAPE_LIMIT_BELOW` and, where the body's lowest speed is
+    below the base file's ``gait.speed_min`` (0.1 m/s), ``gait.speed_min`` = SPEED_MIN_LOW."""
     scale = DURATION_MAX_EARTH * math.sqrt(1.0 / body.g_ratio)
     digits = 10 ** (math.floor(math.log10(scale)) - 2)
-    return {"environment.body": body.name, "gait.duration_max": float(math.ceil(scale / digits - 1e-9) * digits),
-            "gait.escape_limit": body.escape_velocity < ESCAPE_LIMIT_BELOW}
+    out = {"environment.body": body.name, "gait.duration_max": float(math.ceil(scale / digits - 1e-9) * digits),
+           "gait.escape_limit": body.escape_velocity < ESCAPE_LIMIT_BELOW}
+    if min(body_speeds(body, speeds)) < BASE_SPEED_MIN:
+        out["gait.speed_min"] = SPEED_MIN_LOW
+    return out
 
 
 @dataclass(frozen=True)
@@ -315,7 +322,10 @@ def map_markdown(cases: list[MapCase], grid: dict, settings: dict, runs: list[di
     lines += ["", (f"gait.duration_max = {DURATION_MAX_EARTH:g} s sqrt(g_Earth / g): flight times grow as 1 / sqrt(g). "
                    f"gait.escape_limit (take-off speed at most the escape velocity) where it is below "
                    f"{ESCAPE_LIMIT_BELOW:g} m/s. A body whose escape velocity is below every speed of the grid "
-                   f"gets {', '.join(f'{f:g}' for f in ESCAPE_FRACTIONS)} of it."), ""]
+                   f"gets {', '.join(f'{f:g}' for f in ESCAPE_FRACTIONS)} of it"
+                   + "".join(f"; {name}: gait.speed_min = {ch['gait.speed_min']:g} m/s (its speeds are below the "
+                             f"file's {BASE_SPEED_MIN:g})" for name, (_, ch) in grid.items() if "gait.speed_min" in ch)
+                   + "."), ""]
     total = sum(float(c.row.get("wall_time_s") or 0.0) for c in cases)
     elapsed = sum(r["elapsed_s"] for r in runs)
     workers = sorted({r["workers"] for r in runs})
@@ -365,24 +375,30 @@ def run_gait_map(results: Path = Path("results/sweeps"), workers: int = 1, solve
     results = Path(results)
     base = problem_file.load(resolve_problem(GAIT_MAP_PROBLEM))
     chosen = [get_body(b) for b in bodies] if bodies is not None else map_bodies()
-    grid = {b.name: (b, {**body_changes(b), **(changes or {})}) for b in chosen}
+    grid = {b.name: (b, {**body_changes(b, speeds), **(changes or {})}) for b in chosen}
+    for b in chosen:  # every case valid (a bad value raises here) before any is solved
+        for seq in sequences:
+            for v in body_speeds(b, speeds):
+                base.with_changes({**grid[b.name][1], "gait.sequence": seq, CHAIN_KEY: v})
     stop = None
     clock, solved = time.perf_counter(), 0
     if solve:
-        for b in chosen:
-            problem = base.with_changes(grid[b.name][1], name=f"{base.name}_{b.name.lower()}")
-            settings = [Setting("gait.sequence", tuple(sequences)), Setting(CHAIN_KEY, body_speeds(b, speeds))]
-            say(progress, f"gait map: {b.name}, {len(sequences)} sequence(s) x speeds "
-                          f"{', '.join(f'{v:g}' for v in body_speeds(b, speeds))} m/s")
-            try:
-                out = run_sweep(problem, settings, _case_dir(results, b.name), workers=workers, starts=starts,
-                                progress=progress, chain=CHAIN_KEY, rescue=True)
-            except SweepInterrupted as err:
-                stop = err
-                break
-            solved += len(out.rows) - out.reused
-        if solved or stop is not None:  # an interrupted body: its finished cases count from the next run
-            _add_run(results, time.perf_counter() - clock, solved, workers)
+        try:
+            for b in chosen:
+                problem = base.with_changes(grid[b.name][1], name=f"{base.name}_{b.name.lower()}")
+                settings = [Setting("gait.sequence", tuple(sequences)), Setting(CHAIN_KEY, body_speeds(b, speeds))]
+                say(progress, f"gait map: {b.name}, {len(sequences)} sequence(s) x speeds "
+                              f"{', '.join(f'{v:g}' for v in body_speeds(b, speeds))} m/s")
+                try:
+                    out = run_sweep(problem, settings, _case_dir(results, b.name), workers=workers,
+                                    starts=starts, progress=progress, chain=CHAIN_KEY, rescue=True)
+                except SweepInterrupted as err:
+                    stop = err
+                    break
+                solved += len(out.rows) - out.reused
+        finally:  # an interrupted body's finished cases are counted by the next run
+            if solved or stop is not None:
+                _add_run(results, time.perf_counter() - clock, solved, workers)
     cases = []
     for b in chosen:
         stored = _read_body(_case_dir(results, b.name))
