@@ -6,7 +6,9 @@
 - ``fig2_hzd`` (:mod:`.fig2_hzd`): the same by hybrid zero dynamics, the seed's method (needs no
   ``comparison.csv``);
 - ``gamma`` (:mod:`.gamma`): the J3 weight, J3 with k free over gamma, as a continuation;
-- ``pose`` (:mod:`.pose`): the fixed double-support pose with k free for J1 and J2.
+- ``pose`` (:mod:`.pose`): the fixed double-support pose with k free for J1 and J2;
+- ``gait_map`` (:mod:`.gait_map`, not the seed's: issue #14): the quadruped's gait-selection map,
+  the contact sequence of least J2 by body and speed (into ``results/sweeps/`` by default).
 
 Each part writes ``RESULTS/<part>.md`` (table and the seed's finding in numbers),
 ``RESULTS/<part>.csv`` and ``RESULTS/<part>.png``.  What they share: :mod:`.common` (the costs,
@@ -17,9 +19,10 @@ resume).  The continuation order over a grid comes from
 """
 
 #: The parts of the study, in the order of ``spacegaits study --help``.
-PARTS = ("fig2", "fig2_hzd", "gamma", "pose")
+PARTS = ("fig2", "fig2_hzd", "gamma", "pose", "gait_map")
 #: The seed's quadruped studies (seed 001 Figs. 12-19, :mod:`.seed_sweeps`), results/sweeps/.
 SWEEP_PARTS = ("gravity", "slope_stiffness", "relative_stiffness", "design_parameters")
 PARTS += SWEEP_PARTS
 #: Each part's default results directory (``spacegaits study --results``).
-RESULTS_DIRS = {**{p: "results/biped" for p in PARTS}, **{p: "results/sweeps" for p in SWEEP_PARTS}}
+DEFAULT_RESULTS = {**{p: "results/biped" for p in ("fig2", "fig2_hzd", "gamma", "pose")},
+                   **{p: "results/sweeps" for p in ("gait_map", *SWEEP_PARTS)}}
