@@ -8,7 +8,7 @@ import re
 import numpy as np
 import pytest
 
-from spacegaits_ocp.experiments.studies import PARTS, RESULTS_DIRS, SWEEP_PARTS
+from spacegaits_ocp.experiments.studies import DEFAULT_RESULTS, PARTS, SWEEP_PARTS
 from spacegaits_ocp.experiments.studies.common import read_rows
 from spacegaits_ocp.experiments.studies.seed_sweeps import STUDIES, run_study, with_grid
 from spacegaits_ocp.experiments.studies.seed_trends import TRENDS, context, measure, spearman, verdict
@@ -34,8 +34,8 @@ def test_spearman_is_the_rank_correlation_with_ties():
 
 def test_quadruped_parts_are_registered_with_their_results_directory():
     assert set(SWEEP_PARTS) <= set(PARTS)
-    assert {RESULTS_DIRS[p] for p in SWEEP_PARTS} == {"results/sweeps"}
-    assert RESULTS_DIRS["fig2"] == "results/biped"
+    assert {DEFAULT_RESULTS[p] for p in SWEEP_PARTS} == {"results/sweeps"}
+    assert DEFAULT_RESULTS["fig2"] == "results/biped"
 
 
 def test_reduced_gravity_study_writes_tables_trends_and_keeps_unsolved_cases(tmp_path):
