@@ -141,10 +141,14 @@ def design_search_lines(body: str, ours: dict | None, seed_dir: Path) -> list[st
         return []
     s = ours["summary"]
     pts = [p for p in s["search"]["profile"] if p["success"]]
+    failed = [p for p in s["search"]["profile"] if not p["success"]]
     out = ["", f"## {body}: the cost over k (design search, l0 and d free at each k)", "",
            ("| k [N/m] | seed cost [N^2 m^2] | l0 [m] | d [m] | mean \\|tau\\| rear [N m] | mean \\|tau\\| front [N m] "
            "| speed [m/s] |"), "|---|---|---|---|---|---|---|"]
-    for p in pts:
+    for p in s["search"]["profile"]:
+        if not p["success"]:  # shown, not dropped
+            out.append(f"| {p['k']:.0f} | failed ({p.get('status', 'no status')}) | | | | | |")
+            continue
         tau = p.get("mean_abs_torque", {})
         out.append(f"| {p['k']:.0f} | {p['costs']['seed']:.4g} | {p['design']['l0']:.3f} | {p['design']['d']:.3f} "
                    f"| {tau.get('rear', float('nan')):.3g} | {tau.get('front', float('nan')):.3g} "
@@ -157,8 +161,10 @@ def design_search_lines(body: str, ours: dict | None, seed_dir: Path) -> list[st
         main = max(drop, key=drop.get)
         k_max = s["design"]["k"] >= 0.999 * max(p["k"] for p in s["search"]["profile"])
         active = {e["key"]: e["d_cost_d_value"] for e in s.get("active_constraints", {}).get("by_key", [])}
-        out += ["", (f"The seed cost {'falls monotonically' if falls else 'does not fall monotonically'} over the "
-                     f"profile, from {first['costs']['seed']:.4g} at k = {first['k']:.0f} to {last['costs']['seed']:.4g} at "
+        where = (f"the {len(pts)} converged profile points ({len(failed)} failed: k = "
+                 + ", ".join(f"{p['k']:.0f}" for p in failed) + " N/m)") if failed else "the profile"
+        out += ["", (f"The seed cost {'falls monotonically' if falls else 'does not fall monotonically'} over "
+                     f"{where}, from {first['costs']['seed']:.4g} at k = {first['k']:.0f} to {last['costs']['seed']:.4g} at "
                      f"k = {last['k']:.0f} N/m; the reported optimum has k = {s['design']['k']:.0f} N/m"
                      + (" (the bound design.k_max" + (f", d cost / d k_max = {active['design.k_max']:.3g} per N/m"
                                                        if "design.k_max" in active else "") + ")" if k_max else "")
