@@ -221,7 +221,9 @@ SMALL = ["transcription.intervals=10", "transcription.degree=3", "checks.max_ref
 NEEDS_DASK = pytest.mark.skipif(importlib.util.find_spec("distributed") is None, reason="needs the dask extra")
 SIGTERM_STUDIES = {
     "biped": (BASE, SMALL, 1, "local"),
-    "biped_dask": (BASE, SMALL, 1, "dask"),
+    # four chains on two dask workers: two are still pending when the signal comes (dask lets a
+    # running chain end while its cluster closes; the pending ones are cancelled)
+    "biped_dask": (BASE, SMALL[:4] + ["robot.hip_mass=15,16,17,18", SMALL[5]], 1, "dask"),
     "bound_48": (PROBLEM_DIR / "quadruped_earth_bound_fixed.toml",
                  ["environment.body=Earth,Moon,Mars,Titan", "design.k=2000:20000:12"], 12, "local"),
 }
@@ -251,11 +253,16 @@ def test_sigterm_stops_every_process_of_the_sweep_and_the_resume_loses_no_case(t
         except OSError:
             return 0
 
+    def finished() -> int:
+        """Case markers on disk: written by the workers themselves as each case ends, so the
+        signal comes mid-way whatever the parent's polling (dask's parent can lag seconds)."""
+        return len(list((out / "cases").glob("*/case.json")))
+
     sweep = subprocess.Popen(cmd, start_new_session=True, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True)
     try:
         deadline = time.monotonic() + 60 * rows_before
-        while rows() < rows_before and sweep.poll() is None and time.monotonic() < deadline:
+        while finished() < rows_before and sweep.poll() is None and time.monotonic() < deadline:
             time.sleep(0.05)
         if executor == "local":
             assert len(_process_group(sweep.pid)) == 3  # the sweep and its two workers, solving
@@ -275,7 +282,7 @@ def test_sigterm_stops_every_process_of_the_sweep_and_the_resume_loses_no_case(t
     at_stop = rows()
     lines = []
     resumed = run_sweep(base, settings, out, workers=2, progress=lines.append)
-    assert rows_before <= at_stop <= resumed.reused < n
+    assert at_stop <= resumed.reused and rows_before <= resumed.reused < n
     assert [r["case"] for r in resumed.rows] == list(range(n))
     # each case reported once: read back or solved
     assert sum("(earlier result)" in line for line in lines) == resumed.reused
