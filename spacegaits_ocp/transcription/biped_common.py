@@ -25,14 +25,6 @@ def robot_parameters(problem: Problem) -> BipedParameters:
                            slope=math.radians(problem["environment"]["slope"]))
 
 
-def clearance_profile(height: float, s) -> np.ndarray:
-    """Least swing-foot height [m] at the normalised step times ``s`` = t / T (any shape):
-    ``height * 4 s (1 - s)``, zero at lift-off and touchdown and ``height`` at mid-step
-    (``gait.clearance_height``)."""
-    s = np.asarray(s, float)
-    return height * 4.0 * s * (1.0 - s)
-
-
 def declare_friction_keys(nlp, Fy, impulse, friction: float, mu_margin: float) -> None:
     """Record, for the multipliers in the file's terms, how ``robot.friction`` and
     ``gait.mu_margin`` enter the constraint groups ``grf.friction_cone`` (rows

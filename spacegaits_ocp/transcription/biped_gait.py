@@ -39,11 +39,11 @@ from spacegaits_ocp.transcription.biped_common import (
     OBJECTIVE_SCALE,
     TORQUE_SCALE,
     GuessShape,
-    clearance_profile,
     declare_friction_keys,
     random_stiffness,
     robot_parameters,
 )
+from spacegaits_ocp.transcription.clearance import clearance_profile
 from spacegaits_ocp.transcription.collocation import CollocationScheme, GridScales
 from spacegaits_ocp.transcription.costs import CostExpressions, build_costs, energy_integrand
 from spacegaits_ocp.transcription.multiphase import ImplicitMap, MultiphaseOCP, PhaseSetup

@@ -27,7 +27,7 @@ import numpy as np
 
 from spacegaits_ocp.simulate.reintegrate import integrate_passive, reintegrate
 from spacegaits_ocp.solve.result import Check, CheckReport
-from spacegaits_ocp.transcription.biped_common import clearance_profile
+from spacegaits_ocp.transcription.clearance import clearance_profile
 from spacegaits_ocp.transcription.solution import Solution
 
 

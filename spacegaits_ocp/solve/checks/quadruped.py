@@ -14,6 +14,7 @@ import numpy as np
 
 from spacegaits_ocp.simulate.reintegrate import integrate_passive, reintegrate
 from spacegaits_ocp.solve.result import Check, CheckReport
+from spacegaits_ocp.transcription.clearance import clearance_profile
 
 
 def phase_rhs(ph, massless: bool):
@@ -63,7 +64,7 @@ def check_stride(ocp, res, tolerances: dict) -> CheckReport:
         rhs = phase_rhs(ph, massless)
         rows = body_rows(ph) if (massless and ph.airborne_legs) else np.arange(ph.nx)
         ri = reintegrate(rhs, v.mesh_times, v.X, v.collocation_times, v.Xc, v.U, v.p)
-        dense.append(ri)
+        dense.append((ri, rhs))
         if len(rows) < ph.nx:
             # massless airborne leg: compare the body states (at the mesh points, integrating
             # the whole phase from x(0); interval-local errors on the body rows)
@@ -115,8 +116,9 @@ def margins(ocp, res, dense) -> dict:
     ----------
     ocp : QuadrupedGaitOCP
     res : QuadrupedGaitResult
-    dense : list of Reintegration
-        One per phase (``t_dense``, ``x_dense``, ``u_dense``).
+    dense : list of (Reintegration, casadi.Function)
+        One per phase: its re-integration (``t_dense``, ``x_dense``, ``u_dense``) and the
+        ``rhs(x, u, p)`` it integrated (:func:`phase_rhs`).
 
     Returns
     -------
@@ -134,12 +136,12 @@ def margins(ocp, res, dense) -> dict:
     mu, W = ocp.value("friction"), ocp.weight
     use, n_min, gap = [], [], []
     durations = np.array([v.duration for v in res.phases])
-    for j, (ph, v, ri) in enumerate(zip(ocp.phases, res.phases, dense)):
+    for j, (ph, v, (ri, rhs)) in enumerate(zip(ocp.phases, res.phases, dense)):
         n = ri.x_dense.shape[1]
         frac = (ri.t_dense - v.mesh_times[0]) / v.duration
         P = np.tile(v.p[:, None], n)
         if ph.stance_legs:
-            xdot = np.array(phase_rhs(ph, ocp.massless_legs).map(n)(ri.x_dense, ri.u_dense, P))
+            xdot = np.array(rhs.map(n)(ri.x_dense, ri.u_dense, P))
             out = ph.outputs.map(n)(x=ri.x_dense, xdot=xdot, u=ri.u_dense, p=P)
             for leg in ph.stance_legs:
                 r = np.array(out[f"friction_margin_{leg}"])
@@ -153,10 +155,9 @@ def margins(ocp, res, dense) -> dict:
         if s.clearance and ph.airborne_legs and not ocp.massless_legs:
             td = ph.touchdown.map(n)(x=ri.x_dense, p=P)
             for leg in ph.airborne_legs:
-                run, i = ocp.swing_of(j, leg)
-                s_sw = (durations[run[:i]].sum() + frac * v.duration) / durations[run].sum()
+                s_sw = ocp.swing_fraction(j, leg, frac, durations)
                 inside = (s_sw > 0.0) & (s_sw < 1.0)
-                h = np.array(td[f"touchdown_{leg}"]).ravel() - s.clearance_height * 4.0 * s_sw * (1.0 - s_sw)
+                h = np.array(td[f"touchdown_{leg}"]).ravel() - clearance_profile(s.clearance_height, s_sw)
                 if leg in ocp.lifted_into(j):  # the floor of a just-lifted foot: its height at x_j(0)
                     h -= min(float(h[0]), 0.0)
                 if np.any(inside):

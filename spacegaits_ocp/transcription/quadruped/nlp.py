@@ -113,6 +113,7 @@ from spacegaits_ocp.models.contact import series
 from spacegaits_ocp.models.quadruped_coronal import CoronalParameters, coronal_model
 from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
 from spacegaits_ocp.models.virtual_leg import VirtualLegModel
+from spacegaits_ocp.transcription.clearance import clearance_profile
 from spacegaits_ocp.transcription.collocation import CollocationScheme, GridScales
 from spacegaits_ocp.transcription.costs import heat_integral
 from spacegaits_ocp.transcription.multiphase import MultiphaseOCP, PhaseSetup
@@ -570,22 +571,25 @@ class QuadrupedGaitOCP:
             run.append((run[-1] + 1) % n)
         return run, run.index(j)
 
+    def swing_fraction(self, j: int, leg: str, fractions, durations):
+        """s in [0, 1], the fraction of the swing of ``leg`` (airborne in phase j) elapsed at the
+        phase-time fractions ``fractions`` of phase j, from the phase ``durations`` [s] (numbers,
+        or the NLP's symbolic durations)."""
+        run, i = self.swing_of(j, leg)
+        before = sum(durations[r] for r in run[:i])
+        total = sum(durations[r] for r in run)
+        return (before + fractions * durations[j]) / total
+
     def _clearance_floor(self, j: int, leg: str, grid, columns):
-        """h 4 s (1 - s) at the path columns ``columns`` of phase j (``gait.clearance_height``),
-        s the fraction of the leg's swing elapsed (symbolic in the durations), or 0."""
+        """The clearance profile (``gait.clearance_height``) at the path columns ``columns`` of
+        phase j, over the leg's swing (symbolic in the durations), or 0."""
         h = self.settings.clearance_height
         if h <= 0.0:
             return 0.0
-        run, i = self.swing_of(j, leg)
-        dur = self.ocp.durations
-        before = sum((dur[r] for r in run[:i]), ca.MX(0))
-        total = sum((dur[r] for r in run), ca.MX(0))
-        frac = ca.DM(grid.path_point_fractions()[columns]).T
-        s_sw = (before + frac * dur[j]) / total
-        shape = 4.0 * s_sw * (1.0 - s_sw)
-        self.nlp.key_expression("gait.clearance_height", f"{self.ocp.prefix(j)}.clearance_{leg}", -ca.vec(shape),
-                                "m")
-        return h * shape
+        s_sw = self.swing_fraction(j, leg, ca.DM(grid.path_point_fractions()[columns]).T, self.ocp.durations)
+        self.nlp.key_expression("gait.clearance_height", f"{self.ocp.prefix(j)}.clearance_{leg}",
+                                -ca.vec(clearance_profile(1.0, s_sw)), "m")
+        return clearance_profile(h, s_sw)
 
     def power_function(self, ph) -> ca.Function:
         """``power(x, xdot, u, p) -> l`` (2,): hip powers tau_i (gamma_i_dot - theta_dot) [W]."""
