@@ -15,24 +15,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from spacegaits_ocp.commands.arguments import int_at_least
-
-SOURCE = "command line"
-
-
-def _positive(name: str):
-    def parse(text: str) -> float:
-        import argparse
-
-        try:
-            v = float(text)
-        except ValueError:
-            v = float("nan")
-        if not v > 0:
-            raise argparse.ArgumentTypeError(f"{name} = {text} is not allowed: a number > 0")
-        return v
-
-    return parse
+from spacegaits_ocp.commands.arguments import float_above, int_at_least
 
 
 def register(subparsers) -> None:
@@ -44,9 +27,9 @@ def register(subparsers) -> None:
     p.add_argument("--out", metavar="DIR", default=None, help="output directory (default RESULT_DIR)")
     p.add_argument("--cycles", type=int_at_least("--cycles", 1), default=2,
                    help="strides of the optimal gait drawn (default 2; the biped: twice as many steps)")
-    p.add_argument("--speed", type=_positive("--speed"), default=0.25,
+    p.add_argument("--speed", type=float_above("--speed", 0.0), default=0.25,
                    help="real time per animation time (default 0.25: four times slower)")
-    p.add_argument("--duration", type=_positive("--duration"), default=2.0,
+    p.add_argument("--duration", type=float_above("--duration", 0.0), default=2.0,
                    help="seconds of the simulated run drawn (default 2)")
     p.set_defaults(run=run)
 

@@ -19,3 +19,19 @@ def int_at_least(option: str, minimum: int, what: str = "an integer"):
         return value
 
     return parse
+
+
+def float_above(option: str, minimum: float, what: str = "a number"):
+    """argparse ``type`` for a finite number > ``minimum``; the error names the option, the value
+    and what is allowed (argparse then exits with code 2)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = float("nan")
+        if not (value > minimum and value < float("inf")):
+            raise argparse.ArgumentTypeError(f"{option} = {text!r} is not allowed: {what} > {minimum:g}")
+        return value
+
+    return parse

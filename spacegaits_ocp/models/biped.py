@@ -129,6 +129,12 @@ class BipedParameters:
         out["total_mass"] = self.total_mass
         return out
 
+    @classmethod
+    def from_dict(cls, values: dict) -> BipedParameters:
+        """The parameters of :meth:`to_dict`'s dict (summary.json's ``model_parameters``; the
+        derived ``total_mass`` is ignored)."""
+        return cls(**{f.name: values[f.name] for f in fields(cls)})
+
 
 @dataclass(frozen=True)
 class BipedModel:

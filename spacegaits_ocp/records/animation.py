@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from spacegaits_ocp.errors import InputError
+from spacegaits_ocp.models.biped import BipedParameters, build_biped
+from spacegaits_ocp.models.quadruped_reference import reference_from_record
 from spacegaits_ocp.plots.animation import (
     biped_run_scene,
     biped_scene,
@@ -23,6 +25,9 @@ from spacegaits_ocp.plots.animation import (
     write_gif,
 )
 from spacegaits_ocp.plots.biped import read_trajectory_csv
+from spacegaits_ocp.records.quadruped import load_result
+from spacegaits_ocp.simulate.quadruped.run import terrain_profile
+from spacegaits_ocp.terrain.files import load_terrain
 
 MODELS = ("biped", "quadruped_sagittal", "quadruped_coronal")
 
@@ -47,23 +52,14 @@ def _ground(result_dir: Path, sim: dict):
     terrain_file = sim.get("terrain_file")
     if not terrain_file:
         return None
-    from spacegaits_ocp.models.quadruped_reference import reference_from_record
-    from spacegaits_ocp.records.quadruped import load_result
-    from spacegaits_ocp.simulate.quadruped.run import terrain_profile
-    from spacegaits_ocp.terrain.files import load_terrain
-
     profile = terrain_profile(reference_from_record(load_result(result_dir)), load_terrain(terrain_file))
     return (profile.xs, profile.ys) if profile.bounded else None
 
 
 def _biped_kinematics(summary: dict):
     """x (10,) -> the points of the step frame [m], with the result's parameters and k."""
-    from spacegaits_ocp.models.biped import BipedParameters, build_biped
-
     model = build_biped()
-    mp = dict(summary["model_parameters"])
-    k = float(mp.pop("stiffness", summary["design"]["k"]))
-    p = BipedParameters(**{f: mp[f] for f in BipedParameters.__dataclass_fields__ if f in mp}).vector(k)
+    p = BipedParameters.from_dict(summary["model_parameters"]).vector(float(summary["design"]["k"]))
 
     def kin(x):
         out = model.kinematics(x=x, p=p)

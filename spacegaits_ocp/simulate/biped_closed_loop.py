@@ -450,9 +450,7 @@ def load_gait(result_dir: Path) -> SolvedGait:
     if summary.get("model") != "biped":
         raise InputError(str(spath), "model", summary.get("model"), "'biped'")
     tab = _read_table(result_dir / "trajectory.csv")
-    mp = dict(summary["model_parameters"])
-    mp.pop("total_mass", None)
-    params = BipedParameters(**mp)
+    params = BipedParameters.from_dict(summary["model_parameters"])
     k = float(summary["design"]["k"])
     method = summary.get("transcription", {}).get("method", "collocation")
     X = np.vstack([tab[c] for c in STATE_COLUMNS])
