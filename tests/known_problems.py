@@ -51,13 +51,14 @@ class KnownSolution:
 
 
 def rest_to_rest(scheme: str, degree: int, N: int, mass: float = 2.0, distance: float = 1.0,
-                 duration: float = 1.0) -> KnownSolution:
+                 duration: float = 1.0, compile: bool = False) -> KnownSolution:
     """min int u^2 dt, m xdd = u, from rest at 0 to rest at ``distance`` in ``duration``.
 
     Exact optimum (continuous u): u = m D (6/T^2 - 12 t/T^3), int u^2 = 12 m^2 D^2 / T^3.
     With piecewise-constant u on N equal intervals the discrete optimum is
     12 m^2 D^2 / T^3 * N^2 / (N^2 - 1) exactly (the moments of a piecewise-constant
     force), which collocation of this polynomial dynamics reproduces for any degree.
+    ``compile``: the interval Function compiled to C (:mod:`~spacegaits_ocp.transcription.kernels`).
     """
     phase = double_integrator_phase(mass)
     nlp = NLP()
@@ -65,7 +66,7 @@ def rest_to_rest(scheme: str, degree: int, N: int, mass: float = 2.0, distance: 
     p = ca.MX(mass)
     grid = PhaseGrid.build(nlp, phase, CollocationScheme.make(scheme, degree), np.full(N, 1.0 / N), T, p,
                            (np.full(2, -10.0), np.full(2, 10.0)), (np.array([-100.0]), np.array([100.0])),
-                           integrand=energy_integrand(phase))
+                           integrand=energy_integrand(phase), compile=compile)
     nlp.constraint("start", grid.X[:, 0], 0, 0)
     nlp.constraint("end", grid.X[:, -1] - ca.DM([distance, 0.0]), 0, 0)
     nlp.minimize(ca.sum2(grid.weights * grid.integrand_values[0, :]))

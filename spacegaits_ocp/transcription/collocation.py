@@ -31,7 +31,11 @@ at every collocation point and interval end (values returned for bounding).
 
 Everything that happens inside one interval is one SX Function
 (:meth:`PhaseGrid.interval_function`), mapped over the N intervals: the MX graph of
-the NLP stays a handful of nodes whatever N.  Measured on this machine (biped,
+the NLP stays a handful of nodes whatever N.  For a large model (more than
+:data:`COMPOSED_INSTRUCTIONS` instructions in that Function) the interval is instead
+composed of calls of one point Function at its collocation points and ends
+(:meth:`PhaseGrid.point_function`, :meth:`PhaseGrid.composition`), whose derivatives
+are generated and compiled once and composed by :class:`~.kernels.Composition`.  Measured on this machine (biped,
 Radau 3, N = 30, J1, 75 iterations): expanded to SX (``expand=True``) the NLP
 builds in 5.3 s and solves in 1.9 s; left as MX with the interval Function's
 options of :data:`INTERVAL_FUNCTION_OPTIONS` it builds in 0.6 s and solves in
@@ -50,7 +54,14 @@ import casadi as ca
 import numpy as np
 
 from spacegaits_ocp.models.phase import Phase
-from spacegaits_ocp.transcription.kernels import cached_library, compiled_kernel, record_library
+from spacegaits_ocp.transcription.kernels import (
+    LARGE_FLAGS,
+    Composition,
+    Part,
+    cached_library,
+    compiled_kernel,
+    record_library,
+)
 from spacegaits_ocp.transcription.nlp import NLP
 
 SCHEMES = ("legendre", "radau")
@@ -63,6 +74,11 @@ SCHEMES = ("legendre", "radau")
 INTERVAL_FUNCTION_OPTIONS = {"cse": True, "enable_forward": False,
                              "der_options": {"enable_forward": False}}
 MAX_DEGREE = 5
+#: A phase whose interval Function would exceed this many SX instructions gets an interval Function
+#: composed in MX of per-point Functions (:meth:`PhaseGrid.composed_interval_function`): the
+#: derivatives of one point are generated and compiled once instead of once per point of the
+#: interval (a large model's Hessian block then compiles in a fraction of the time).
+COMPOSED_INSTRUCTIONS = 20_000
 
 
 @dataclass(frozen=True)
@@ -139,6 +155,17 @@ def free_parameters(n: int, p_constant: np.ndarray | None) -> list[int]:
     if p_constant.shape != (n,):
         raise ValueError(f"p_constant must have shape ({n},), got {p_constant.shape}")
     return [i for i in range(n) if np.isnan(p_constant[i])]
+
+
+def _folded_parameters(n: int, p_constant: np.ndarray | None) -> tuple[ca.SX, ca.SX]:
+    """(p_in, p): the symbol of the free parameter entries (n_free,) and the parameter vector (n,)
+    with the constants of ``p_constant`` folded in."""
+    free = free_parameters(n, p_constant)
+    p_in = ca.SX.sym("p", len(free))
+    entries = [ca.SX(float(p_constant[i])) for i in range(n)] if p_constant is not None else [None] * n
+    for j, i in enumerate(free):
+        entries[i] = p_in[j]
+    return p_in, (ca.vertcat(*entries) if n else ca.SX.zeros(0))
 
 
 @dataclass(frozen=True)
@@ -223,7 +250,7 @@ class PhaseGrid:
         D = h xdot = Xk C: the free interval length then enters bilinearly instead of as
         1/h (whose second derivatives grow like 1/h^3 on short phases).
         """
-        nx, nu, np_, d = phase.nx, phase.nu, phase.np, scheme.degree
+        nx, nu, d = phase.nx, phase.nu, scheme.degree
         x0 = ca.SX.sym("x0", nx)
         xc = ca.SX.sym("xc", nx * d)
         u = ca.SX.sym("u", nu)
@@ -231,13 +258,7 @@ class PhaseGrid:
         x1 = ca.SX.sym("x1", nx)
         a1 = ca.SX.sym("a1", nx)
         h = ca.SX.sym("h")
-        free = free_parameters(np_, p_constant)
-        p_in = ca.SX.sym("p", len(free))
-        entries = [ca.SX(float(p_constant[i])) for i in range(np_)] if p_constant is not None else \
-            [None] * np_
-        for j, i in enumerate(free):
-            entries[i] = p_in[j]
-        p = ca.vertcat(*entries) if np_ else ca.SX.zeros(0)
+        p_in, p = _folded_parameters(phase.np, p_constant)
         Xc = ca.reshape(xc, nx, d)
         Xk = ca.horzcat(x0, Xc)
         Xdot = Xk @ ca.DM(scheme.C[:, 1:]) / h
@@ -270,6 +291,101 @@ class PhaseGrid:
             ["dynamics", "start", "end", "continuity", "path", "integrand"],
             INTERVAL_FUNCTION_OPTIONS,
         )
+
+    @staticmethod
+    def point_function(phase: Phase, path: ca.Function | None, integrand: ca.Function | None,
+                       p_constant: np.ndarray | None = None, time_scaled: bool = False) -> ca.Function:
+        """SX Function of one point of an interval, the part of :meth:`interval_function` that
+        :meth:`composition` calls at every point.
+
+        ``<phase>_point(x, D, u, h, p) -> (dynamics, path, integrand)``: at a collocation point,
+        ``D`` (nx,) = h xdot from the state polynomial, the (time-scaled) residual rows, the path
+        and the integrand with xdot = D / h; at an interval's start (or end), with ``D`` the state
+        derivative there and h = 1, the residual rows and the path.  ``p`` as in
+        :meth:`interval_function`.
+        """
+        nx, nu = phase.nx, phase.nu
+        x, D, u, h = ca.SX.sym("x", nx), ca.SX.sym("D", nx), ca.SX.sym("u", nu), ca.SX.sym("h")
+        p_in, p = _folded_parameters(phase.np, p_constant)
+        res = phase.residual
+        xdot = D / h
+        if time_scaled:
+            zero = ca.SX.zeros(nx)
+            dyn = res(x, D, u, p) - res(x, zero, u, p) + h * res(x, zero, u, p)
+        else:
+            dyn = res(x, xdot, u, p)
+        pv = path(x, xdot, u, p) if path is not None else ca.SX.zeros(0)
+        iv = integrand(x, xdot, u, p) if integrand is not None else ca.SX.zeros(0)
+        return ca.Function(f"{phase.name}_point", [x, D, u, h, p_in], [dyn, pv, iv], ["x", "D", "u", "h", "p"],
+                           ["dynamics", "path", "integrand"], INTERVAL_FUNCTION_OPTIONS)
+
+    @staticmethod
+    def composition(phase: Phase, scheme: CollocationScheme, point: ca.Function,
+                    library: Path | None = None) -> Composition:
+        """The interval of :meth:`interval_function` as a :class:`~.kernels.Composition` of calls of
+        the Function of :meth:`point_function` (``library``: its compiled library, or None) at every
+        collocation point and at the start (and, Legendre, the end), the continuity rows linear."""
+        nx, nu, d, npf = phase.nx, phase.nu, scheme.degree, point.size1_in(4)
+        radau = scheme.end_is_collocated
+        ng, nl = point.size1_out(1), point.size1_out(2)
+        npts = d + (1 if radau else 2)
+        # stacked inputs z = [x0, xc, u, a0, x1, a1, h, p] and outputs
+        # y = [dynamics, start, end, continuity, path, integrand]
+        zo = dict(zip(("x0", "xc", "u", "a0", "x1", "a1", "h", "p"),
+                      np.cumsum([0, nx, nx * d, nu, nx, nx, nx, 1])))
+        nz = int(zo["p"]) + npf
+        yo = dict(zip(("dynamics", "start", "end", "continuity", "path", "integrand"),
+                      np.cumsum([0, nx * d, nx, nx, nx, ng * npts])))
+        ny = int(yo["integrand"]) + nl * d
+
+        n_in, n_out = 2 * nx + nu + 1 + npf, nx + ng + nl
+
+        def select(rows: list[tuple[int, int, float]], n_rows: int, n_cols: int) -> ca.DM:
+            r, c, v = zip(*rows) if rows else ((), (), ())
+            return ca.DM.triplet(list(r), list(c), ca.DM(list(v)), n_rows, n_cols)
+
+        def block(row0: int, col0: int, n: int, value: float = 1.0) -> list[tuple[int, int, float]]:
+            return [(row0 + i, int(col0) + i, value) for i in range(n)]
+
+        def x_k(r: int) -> int:  # offset in z of the state polynomial's node r (0: x0)
+            return int(zo["x0"]) if r == 0 else int(zo["xc"]) + (r - 1) * nx
+
+        parts = []
+        for j in range(d):
+            T = block(0, zo["xc"] + j * nx, nx)
+            for r in range(d + 1):
+                if scheme.C[r, j + 1] != 0.0:
+                    T += block(nx, x_k(r), nx, float(scheme.C[r, j + 1]))
+            T += block(2 * nx, zo["u"], nu) + block(2 * nx + nu, zo["h"], 1) + block(2 * nx + nu + 1, zo["p"], npf)
+            P = (block(j * nx, 0, nx) + block(int(yo["path"]) + j * ng, nx, ng)
+                 + block(int(yo["integrand"]) + j * nl, nx + ng, nl))
+            parts.append(Part(point, library, select(T, n_in, nz), select(P, ny, n_out), ca.DM(n_in, 1)))
+        ends = [("x0", "a0", "start", d)] + ([] if radau else [("x1", "a1", "end", d + 1)])
+        h_one = ca.DM.triplet([2 * nx + nu], [0], ca.DM(1.0), n_in, 1)
+        for xs, xd, out, k in ends:
+            T = block(0, zo[xs], nx) + block(nx, zo[xd], nx) + block(2 * nx, zo["u"], nu) + \
+                block(2 * nx + nu + 1, zo["p"], npf)
+            P = block(int(yo[out]), 0, nx) + block(int(yo["path"]) + k * ng, nx, ng)
+            parts.append(Part(point, library, select(T, n_in, nz), select(P, ny, n_out), h_one))
+        L = []
+        if not radau:  # continuity = x1 - sum_r D[r] x_k(r)
+            L = block(int(yo["continuity"]), zo["x1"], nx)
+            for r in range(d + 1):
+                if scheme.D[r] != 0.0:
+                    L += block(int(yo["continuity"]), x_k(r), nx, -float(scheme.D[r]))
+        return Composition(tuple(parts), select(L, ny, nz))
+
+    @staticmethod
+    def composed_interval_function(phase: Phase, scheme: CollocationScheme, composition: Composition) -> ca.Function:
+        """The MX Function of ``composition`` with the inputs and outputs of :meth:`interval_function`."""
+        nx, nu, d = phase.nx, phase.nu, scheme.degree
+        part = composition.parts[0].function
+        npf, ng, nl = part.size1_in(4), part.size1_out(1), part.size1_out(2)
+        npts = d + (1 if scheme.end_is_collocated else 2)
+        return composition.function(
+            f"{phase.name}_interval", ["x0", "xc", "u", "a0", "x1", "a1", "h", "p"],
+            [nx, nx * d, nu, nx, nx, nx, 1, npf], ["dynamics", "start", "end", "continuity", "path", "integrand"],
+            [nx * d, nx, nx, nx, ng * npts, nl * d])
 
     @classmethod
     def build(
@@ -436,7 +552,7 @@ _KERNELS: OrderedDict[str, tuple[ca.Function, Path | None]] = OrderedDict()
 
 
 def _interval_kernel(phase: Phase, scheme: CollocationScheme, path, integrand, p_constant, time_scaled: bool,
-                     compile: bool) -> tuple[ca.Function, Path | None]:
+                     compile: bool) -> tuple[ca.Function, Path | Composition | None]:
     """:meth:`PhaseGrid.interval_function` and, with ``compile``, its compiled library (else
     None), by content: the phase's residual, ``path`` and ``integrand`` (serialised), the scheme,
     the constant parameters and the flags.  None of them depends on the mesh, so a refined mesh
@@ -445,12 +561,16 @@ def _interval_kernel(phase: Phase, scheme: CollocationScheme, path, integrand, p
     for f in (phase.residual, path, integrand):
         h.update(b"-" if f is None else f.serialize().encode())
         h.update(b"|")
-    h.update(f"{phase.name}|{scheme.scheme}|{scheme.degree}|{time_scaled}|{compile}|".encode())
+    composed = composed_interval(phase, scheme)
+    h.update(f"{phase.name}|{scheme.scheme}|{scheme.degree}|{time_scaled}|{compile}|{composed}|".encode())
     h.update(b"-" if p_constant is None else np.asarray(p_constant, float).tobytes())
     key = h.hexdigest()
     if key in _KERNELS:
         _KERNELS.move_to_end(key)
         return _KERNELS[key]
+    if composed:
+        composition = _composition(phase, scheme, path, integrand, p_constant, time_scaled, compile, key)
+        return _remember(key, (PhaseGrid.composed_interval_function(phase, scheme, composition), composition))
     # a library compiled by an earlier process for the same content: load it without building
     # (and serialising, hashing) the SX interval Function again
     hit = cached_library(key) if compile else None
@@ -464,8 +584,35 @@ def _interval_kernel(phase: Phase, scheme: CollocationScheme, path, integrand, p
             library = info.path
             if library is not None:
                 record_library(key, F.name(), library)
-    _KERNELS[key] = (F, library)
+    return _remember(key, (F, library))
+
+
+def _remember(key: str, kernel: tuple[ca.Function, Path | None]) -> tuple[ca.Function, Path | None]:
+    _KERNELS[key] = kernel
     if len(_KERNELS) > KERNEL_CACHE_SIZE:
         _KERNELS.popitem(last=False)
-    return F, library
+    return kernel
 
+
+def composed_interval(phase: Phase, scheme: CollocationScheme) -> bool:
+    """Whether the phase's interval Function is composed of point Functions: when its SX Function
+    would exceed :data:`COMPOSED_INSTRUCTIONS` instructions (estimated as the residual's times the
+    points where it is evaluated)."""
+    points = scheme.degree + (1 if scheme.end_is_collocated else 2)
+    return phase.residual.n_instructions() * points > COMPOSED_INSTRUCTIONS
+
+
+def _composition(phase, scheme, path, integrand, p_constant, time_scaled, compile, key) -> Composition:
+    """:meth:`PhaseGrid.composition` of the point Function, compiled with
+    :data:`~.kernels.LARGE_FLAGS` when ``compile`` (recorded in the kernel index under ``key``)."""
+    hit = cached_library(key) if compile else None
+    if hit is None:
+        point = PhaseGrid.point_function(phase, path, integrand, p_constant, time_scaled=time_scaled)
+        library = None
+        if compile:
+            point, info = compiled_kernel(point, LARGE_FLAGS)
+            library = info.path
+            if library is not None:
+                record_library(key, point.name(), library)
+        hit = (point, library)
+    return PhaseGrid.composition(phase, scheme, *hit)

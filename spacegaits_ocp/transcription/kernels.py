@@ -39,6 +39,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 #: Compiler and flags (-O1: measured here, -O2/-O3 compile several times longer for
 #: little faster code on these straight-line functions).
@@ -123,9 +124,12 @@ def hessian_jacobian_of_reverse(F: ca.Function) -> ca.Function:
                        names_in, names_out, {"cse": True})
 
 
-def constraint_jacobian_kernel(F: ca.Function, library: Path | None = None) -> ca.Function:
+def constraint_jacobian_kernel(F: ca.Function, library=None) -> ca.Function:
     """``jacobian_<F>(z_1..z_m) -> J`` (ny, nz): d [vec(y_1); ..; vec(y_n)] / d [vec(z_1); ..; vec(z_m)],
-    from the compiled ``jac_<F>`` of ``library`` or, without one, from F's SX."""
+    from the compiled ``jac_<F>`` of ``library`` (a path), from a :class:`Composition`'s parts, or,
+    without either, from F's SX."""
+    if isinstance(library, Composition):
+        return library.jacobian_kernel(F)
     JF = ca.external(f"jac_{F.name()}", str(library)) if library is not None else F.jacobian()
     names_in = [F.name_in(i) for i in range(F.n_in())]
     names_out = [F.name_out(j) for j in range(F.n_out())]
@@ -135,15 +139,18 @@ def constraint_jacobian_kernel(F: ca.Function, library: Path | None = None) -> c
     return ca.Function(f"jacobian_{F.name()}", z, [J], names_in, ["jac"])
 
 
-def lagrangian_hessian_kernel(F: ca.Function, library: Path | None = None,
-                              gradient: bool = False) -> ca.Function:
+def lagrangian_hessian_kernel(F: ca.Function, library=None, gradient: bool = False,
+                              upper: bool = True) -> ca.Function:
     """``hess_<F>(z_1..z_m, ybar_1..ybar_n) -> H [, zbar]``: the upper triangle of
     H = d^2 (sum_j ybar_j^T y_j) / dz^2 for the stacked inputs z = [vec(z_1); ..; vec(z_m)]
     and, with ``gradient``, zbar = d (sum_j ybar_j^T y_j) / dz (nz,).
 
     From the compiled ``jac_adj1_<F>`` of ``library`` (built by :func:`build_library`), or,
-    without a library, from the SX Function F (:func:`hessian_jacobian_of_reverse`).
+    without a library, from the SX Function F (:func:`hessian_jacobian_of_reverse`); for a
+    :class:`Composition`, from its parts' (``upper`` False: the whole symmetric H).
     """
+    if isinstance(library, Composition):
+        return library.hessian_kernel(F, gradient)
     JA = (ca.external(f"jac_adj1_{F.name()}", str(library)) if library is not None
           else hessian_jacobian_of_reverse(F))
     names_in = [F.name_in(i) for i in range(F.n_in())]
@@ -154,7 +161,7 @@ def lagrangian_hessian_kernel(F: ca.Function, library: Path | None = None,
     args.update({"adj_" + name: v for name, v in zip(names_out, ybar)})
     res = JA.call(args)
     H = ca.blockcat([[res[f"jac_adj_{a}_{b}"] for b in names_in] for a in names_in])
-    outs, out_names = [ca.triu(H)], ["hess"]
+    outs, out_names = [ca.triu(H) if upper else H], ["hess"]
     if gradient:
         # d zbar_i / d ybar_j = (d y_j / d z_i)^T
         outs.append(ca.vertcat(*[sum((ca.mtimes(res[f"jac_adj_{a}_adj_{b}"], ca.vec(y))
@@ -164,6 +171,113 @@ def lagrangian_hessian_kernel(F: ca.Function, library: Path | None = None,
         out_names.append("grad")
     return ca.Function(f"hess_{F.name()}" + ("_grad" if gradient else ""), z + ybar, outs,
                        names_in + ["adj_" + name for name in names_out], out_names)
+
+
+@dataclass(frozen=True)
+class Part:
+    """One call of a point Function inside a :class:`Composition`.
+
+    Attributes
+    ----------
+    function : casadi.Function
+        The point Function f (SX, or the ``external`` of a compiled library).
+    library : pathlib.Path or None
+        Its compiled library (None: its derivatives from its SX).
+    inputs : casadi.DM
+        (n_f, nz) T: f's stacked inputs are T z + c.
+    outputs : casadi.DM
+        (ny, m_f) P: f's stacked outputs enter y as P f(T z + c).
+    offset : casadi.DM
+        (n_f,) c.
+    """
+
+    function: ca.Function
+    library: Path | None
+    inputs: ca.DM
+    outputs: ca.DM
+    offset: ca.DM
+
+    def arguments(self, zv: ca.MX) -> list[ca.MX]:
+        """f's inputs at the stacked inputs ``zv`` of the composition."""
+        return _split(self.function, ca.mtimes(self.inputs, zv) + self.offset)
+
+
+@dataclass(frozen=True)
+class Composition:
+    """A kernel made of calls of smaller Functions on affine maps of its inputs:
+    ``y = sum_c P_c f_c(T_c z + c_c) + L z`` (z, y: the stacked inputs and outputs, see the module's
+    Notation).  Its derivatives are those of the parts, composed here:
+    ``dy/dz = sum_c P_c J_c T_c + L`` and ``H = sum_c T_c^T H_c(P_c^T ybar) T_c`` (J_c, H_c at
+    T_c z + c_c), so that only one
+    part's derivative code is generated and compiled however often it is called.
+
+    Attributes
+    ----------
+    parts : tuple of Part
+    linear : casadi.DM
+        (ny, nz) L.
+    """
+
+    parts: tuple[Part, ...]
+    linear: ca.DM
+
+    def function(self, name: str, names_in: list[str], sizes_in: list[int], names_out: list[str],
+                 sizes_out: list[int]) -> ca.Function:
+        """The composed Function as MX, with dense column inputs and outputs of these names and sizes."""
+        z = [ca.MX.sym(n, k) for n, k in zip(names_in, sizes_in)]
+        y = self._outputs(ca.vertcat(*z))
+        offsets = list(np.cumsum([0, *sizes_out]))
+        return ca.Function(name, z, [ca.densify(y[offsets[j]:offsets[j + 1]]) for j in range(len(sizes_out))],
+                           names_in, names_out)
+
+    def _outputs(self, zv: ca.MX) -> ca.MX:
+        y = ca.mtimes(self.linear, zv)
+        for part in self.parts:
+            y += ca.mtimes(part.outputs, ca.vertcat(*part.function.call(part.arguments(zv))))
+        return y
+
+    def jacobian_kernel(self, F: ca.Function) -> ca.Function:
+        """As :func:`constraint_jacobian_kernel` of F."""
+        z = _inputs(F)
+        zv = ca.vertcat(*z)
+        J = ca.MX(self.linear)
+        for part in self.parts:
+            Jc = constraint_jacobian_kernel(part.function, part.library)
+            J += ca.mtimes([part.outputs, Jc(*part.arguments(zv)), part.inputs])
+        return ca.Function(f"jacobian_{F.name()}", z, [J], [F.name_in(i) for i in range(F.n_in())], ["jac"])
+
+    def hessian_kernel(self, F: ca.Function, gradient: bool) -> ca.Function:
+        """As :func:`lagrangian_hessian_kernel` of F."""
+        z = _inputs(F)
+        names_out = [F.name_out(j) for j in range(F.n_out())]
+        ybar = [ca.MX.sym("adj_" + name, F.sparsity_out(j)) for j, name in enumerate(names_out)]
+        zv, yv = ca.vertcat(*z), ca.vertcat(*[ca.vec(b) for b in ybar])
+        H = ca.MX(zv.numel(), zv.numel())
+        grad = ca.mtimes(self.linear.T, yv)
+        for part in self.parts:
+            f = part.function
+            Hc, gc = lagrangian_hessian_kernel(f, part.library, gradient=True, upper=False)(
+                *part.arguments(zv), *_split(f, ca.mtimes(part.outputs.T, yv), outputs=True))
+            H += ca.mtimes([part.inputs.T, Hc, part.inputs])
+            grad += ca.mtimes(part.inputs.T, gc)
+        outs, out_names = [ca.triu(H)], ["hess"]
+        if gradient:
+            outs.append(grad)
+            out_names.append("grad")
+        return ca.Function(f"hess_{F.name()}" + ("_grad" if gradient else ""), z + ybar, outs,
+                           [F.name_in(i) for i in range(F.n_in())] + ["adj_" + n for n in names_out], out_names)
+
+
+def _inputs(F: ca.Function) -> list[ca.MX]:
+    return [ca.MX.sym(F.name_in(i), F.sparsity_in(i)) for i in range(F.n_in())]
+
+
+def _split(f: ca.Function, v: ca.MX, outputs: bool = False) -> list[ca.MX]:
+    """The stacked vector ``v`` cut into f's inputs (or outputs), each reshaped to its shape."""
+    n = f.n_out() if outputs else f.n_in()
+    shapes = [f.size_out(j) if outputs else f.size_in(j) for j in range(n)]
+    offsets = list(np.cumsum([0, *[a * b for a, b in shapes]]))
+    return [ca.reshape(v[offsets[j]:offsets[j + 1]], *shapes[j]) for j in range(n)]
 
 
 def _library_key(F: ca.Function, flags: tuple = FLAGS, derivatives: bool = True) -> str:
