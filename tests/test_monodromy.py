@@ -1,5 +1,6 @@
 """Multipliers of the open-loop stride from the NLP (analysis/monodromy.py), checked against
-closed forms and event-located integrations."""
+closed forms, event-located integrations and the rigid-contact stride map linearised numerically
+(simulate/quadruped/rigid_stride_map.py)."""
 
 from pathlib import Path
 
@@ -17,9 +18,15 @@ from spacegaits_ocp.analysis.monodromy import (
 )
 from spacegaits_ocp.models.phase import Phase
 from spacegaits_ocp.records.quadruped import load_result
+from spacegaits_ocp.simulate.quadruped.rigid_stride_map import OpenLoopRigidStride, linearise
 from spacegaits_ocp.transcription.collocation import CollocationScheme
 
 RESULTS = Path(__file__).resolve().parents[1] / "results" / "quadruped"
+#: Shipped planar results whose stride map is differentiable (single-leg events, legs with mass).
+DIFFERENTIABLE = ("quadruped_earth_design", "quadruped_earth_seed_design", "quadruped_earth_bound_fixed",
+                  "quadruped_earth_bound_robust", "quadruped_mars_design", "quadruped_mars_seed_design",
+                  "quadruped_mars_bound_robust", "quadruped_moon_bound", "quadruped_slope10_bound",
+                  "quadruped_coronal_pace")
 
 
 def _phase(name, x, u, p, xdot_expr) -> Phase:
@@ -156,3 +163,28 @@ def test_stride_multipliers_say_why_they_are_undefined(name, reason):
     m = stride_multipliers(*_stride(name))
     assert m.multipliers is None and m.max_modulus is None and reason in m.reason
     assert m.to_dict()["multipliers"] is None
+
+
+def _check_against_rigid_map(name):
+    model, scheme, phases, transitions, values = _stride(name)
+    m = stride_multipliers(model, scheme, phases, transitions, values)
+    apex = next(j for j, ph in enumerate(phases) if not ph.stance_legs)
+    fd = linearise(OpenLoopRigidStride(model, phases, transitions, values, apex))
+    assert fd.multipliers.size == m.multipliers.size + 2  # the apex section's and the clock's zeros
+    for lam in m.multipliers:
+        near = fd.multipliers[np.argmin(np.abs(fd.multipliers - lam))]
+        assert abs(near - lam) <= 1e-3 * max(1.0, abs(lam)), (name, lam, near)
+    _, unmatched = match_multipliers(m.multipliers, fd.multipliers)
+    assert np.all(np.abs(unmatched) < 1e-3)
+
+
+def test_multipliers_agree_with_the_linearised_rigid_stride_map():
+    """From the NLP and from central differences of an event-located open-loop integration of the
+    same model: within 1e-3 (relative above 1)."""
+    _check_against_rigid_map("quadruped_earth_design")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", DIFFERENTIABLE)
+def test_multipliers_of_every_shipped_planar_gait_agree_with_the_rigid_map(name):
+    _check_against_rigid_map(name)
