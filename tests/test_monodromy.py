@@ -7,6 +7,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
+from conftest import local_problem
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
@@ -17,6 +18,7 @@ from spacegaits_ocp.analysis.monodromy import (
     stride_multipliers,
 )
 from spacegaits_ocp.models.phase import Phase
+from spacegaits_ocp.records import solve_and_write
 from spacegaits_ocp.records.quadruped import load_result
 from spacegaits_ocp.simulate.quadruped.rigid_stride_map import OpenLoopRigidStride, linearise
 from spacegaits_ocp.transcription.collocation import CollocationScheme
@@ -40,8 +42,8 @@ def _phase(name, x, u, p, xdot_expr) -> Phase:
                  tuple(f"u{i}" for i in range(u.numel())), tuple(f"p{i}" for i in range(p.numel())))
 
 
-def _stride(name):
-    rec = load_result(RESULTS / name)
+def _stride(name, results=RESULTS):
+    rec = load_result(results / name)
     model = rec.virtual_leg_model()
     phases = [model.phase(n) for n in rec.sequence]
     n = len(phases)
@@ -165,8 +167,8 @@ def test_stride_multipliers_say_why_they_are_undefined(name, reason):
     assert m.to_dict()["multipliers"] is None
 
 
-def _check_against_rigid_map(name):
-    model, scheme, phases, transitions, values = _stride(name)
+def _check_against_rigid_map(name, results=RESULTS):
+    model, scheme, phases, transitions, values = _stride(name, results)
     m = stride_multipliers(model, scheme, phases, transitions, values)
     apex = next(j for j, ph in enumerate(phases) if not ph.stance_legs)
     fd = linearise(OpenLoopRigidStride(model, phases, transitions, values, apex))
@@ -176,6 +178,7 @@ def _check_against_rigid_map(name):
         assert abs(near - lam) <= 1e-3 * max(1.0, abs(lam)), (name, lam, near)
     _, unmatched = match_multipliers(m.multipliers, fd.multipliers)
     assert np.all(np.abs(unmatched) < 1e-3)
+    return m
 
 
 def test_multipliers_agree_with_the_linearised_rigid_stride_map():
@@ -188,3 +191,16 @@ def test_multipliers_agree_with_the_linearised_rigid_stride_map():
 @pytest.mark.parametrize("name", DIFFERENTIABLE)
 def test_multipliers_of_every_shipped_planar_gait_agree_with_the_rigid_map(name):
     _check_against_rigid_map(name)
+
+
+def test_every_planar_solve_reports_its_multipliers(tmp_path):
+    """summary.json["stability"] of a fresh solve: the multipliers of its stored stride, which the
+    rigid stride map confirms."""
+    name = "quadruped_earth_bound_fixed"
+    _, summary = solve_and_write(local_problem(name), tmp_path / name, plots="none", progress=None)
+    st = summary["stability"]
+    m = _check_against_rigid_map(name, tmp_path)
+    assert st["reason"] == "" and st["stable"] is False
+    assert st["max_modulus"] == pytest.approx(m.max_modulus, rel=1e-9)
+    np.testing.assert_allclose([complex(*z) for z in st["multipliers"]], m.multipliers, rtol=1e-9, atol=1e-12)
+    assert st["moduli"] == sorted(st["moduli"], reverse=True)

@@ -66,6 +66,7 @@ from pathlib import Path
 import numpy as np
 
 from spacegaits_ocp.analysis.hildebrand import classify, tile_periodic
+from spacegaits_ocp.analysis.monodromy import stride_multipliers
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.quadruped_coronal import CoronalParameters, coronal_model
 from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
@@ -473,6 +474,13 @@ def solution_dict(prob, ocp, res, success: bool) -> dict:
 
 
 
+def stability_summary(ocp, res) -> dict:
+    """``summary.json["stability"]``: the multipliers of the stride played open loop, from the
+    variational equations of the collocated stride
+    (:func:`~spacegaits_ocp.analysis.monodromy.stride_multipliers`)."""
+    return stride_multipliers(ocp.model, ocp.scheme, ocp.phases, ocp.transitions, res.phases).to_dict()
+
+
 def summary_dict(rep: SolveResult, hildebrand: dict) -> dict:
     """The content of ``summary.json``."""
     prob, sol = rep.problem, rep.solution
@@ -518,6 +526,7 @@ def summary_dict(rep: SolveResult, hildebrand: dict) -> dict:
                                   ("mu_margin", "normal_force_min", "normal_force_edge", "clearance_height")}
                     | {"actuators.use_max": prob["actuators"]["use_max"]}},
         "hildebrand": hildebrand,
+        "stability": stability_summary(ocp, res),
         "history": rep.history,
         "starts": rep.starts,
         **solve_extras(rep),
