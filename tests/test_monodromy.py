@@ -167,6 +167,18 @@ def test_stride_multipliers_say_why_they_are_undefined(name, reason):
     assert m.to_dict()["multipliers"] is None
 
 
+def test_a_grazing_event_is_reported_not_raised(monkeypatch):
+    """summary.json must be written whatever the gait: a grazing event gives a reason."""
+    import spacegaits_ocp.analysis.monodromy as mono
+
+    def grazing(*_args):
+        raise ValueError("the flow is tangent to the event surface (G f- = 0): no saltation matrix")
+
+    monkeypatch.setattr(mono, "saltation_matrix", grazing)
+    m = mono.stride_multipliers(*_stride("quadruped_earth_design"))
+    assert m.multipliers is None and "tangent" in m.reason and "phase 0" in m.reason
+
+
 def _check_against_rigid_map(name, results=RESULTS):
     model, scheme, phases, transitions, values = _stride(name, results)
     m = stride_multipliers(model, scheme, phases, transitions, values)

@@ -52,7 +52,8 @@ the same orbit (an apex-to-apex map has them plus the multiplier 0 of the clock 
 Not defined (:attr:`StrideMultipliers.reason` says why, the multipliers are None): a transition
 with several legs at once (a pronk's double touchdown: a perturbation separates the events and
 the stride map is only piecewise differentiable there), massless legs (an airborne leg without
-inertia has no open-loop dynamics) and models other than the planar two-VLeg ones.
+inertia has no open-loop dynamics), a grazing event (the flow tangent to the event surface) and
+models other than the planar two-VLeg ones.
 """
 
 from __future__ import annotations
@@ -342,12 +343,19 @@ def stride_multipliers(model, scheme: CollocationScheme, phases: Sequence[Phase]
         reason = "massless legs: an airborne leg's angle has no open-loop dynamics (it is placed, not integrated)"
     if reason:
         return StrideMultipliers(None, reason=reason, section=section)
-    Phis = [phase_transition_matrix(ph, scheme, v.mesh_times, v.X, v.Xc, v.U, v.p) for ph, v in zip(phases, values)]
+    try:
+        Phis = [phase_transition_matrix(ph, scheme, v.mesh_times, v.X, v.Xc, v.U, v.p)
+                for ph, v in zip(phases, values)]
+    except np.linalg.LinAlgError as err:
+        return StrideMultipliers(None, reason=f"singular collocation equations: {err}", section=section)
     Es = []
-    P = None
     for j in range(n):
         J, G, fm = _event_parts(phases[j], transitions[j], values[j])
-        Es.append(saltation_matrix(J, fm, np.zeros(J.shape[0]), G))
+        try:
+            Es.append(saltation_matrix(J, fm, np.zeros(J.shape[0]), G))
+        except ValueError as err:
+            return StrideMultipliers(None, reason=f"event at the end of phase {j} ({phases[j].name}): {err}",
+                                     section=section)
         if j == n - 1:
             J_close, G_close, f_close = J, G, fm
     # P = Pi_{n-1} Phi_{n-1} E_{n-2} ... E_0 Phi_0 J_{n-1}
