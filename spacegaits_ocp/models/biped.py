@@ -30,7 +30,10 @@ coordinates: V_g = sum m_i g (x_i sin phi + y_i cos phi).
 
 from __future__ import annotations
 
+import hashlib
+import os
 from dataclasses import asdict, dataclass, fields
+from pathlib import Path
 from typing import ClassVar
 
 import casadi as ca
@@ -231,8 +234,101 @@ def _lagrangian_terms(points, q, dq, g, up):
     return D, Cdq, G, T, V
 
 
-def build_biped() -> BipedModel:
-    """Build the biped's Functions (numeric parameters enter through ``p``)."""
+def build_biped(cache_dir: Path | None = None) -> BipedModel:
+    """The biped's Functions (numeric parameters enter through ``p``).
+
+    Parameters
+    ----------
+    cache_dir : pathlib.Path, optional
+        A directory where the Functions are kept serialized between processes
+        (:func:`model_cache_path`): read from there when a valid file is present (deserializing
+        is about a fifth of building them), else built and written there.  None: always built.
+    """
+    if cache_dir is None:
+        return _model(_functions())
+    path = model_cache_path(cache_dir)
+    functions = _read_functions(path)
+    if functions is None:
+        functions = _functions()
+        _write_functions(path, functions)
+    return _model(functions)
+
+
+#: First line of a model cache file; the second is the SHA-1 of the serialized Functions after
+#: it, the third their names in order.
+_CACHE_HEADER = "spacegaits_ocp biped model Functions"
+
+
+def model_cache_path(cache_dir: Path) -> Path:
+    """The cache file of the model under ``cache_dir``, named by a digest of what the Functions
+    are built from: this module's source and the CasADi version (a change to either names
+    another file, so a stale file is never read)."""
+    h = hashlib.sha1(Path(__file__).read_bytes())
+    h.update(f"|casadi {ca.__version__}".encode())
+    return Path(cache_dir) / f"biped_model_{h.hexdigest()[:20]}.casadi"
+
+
+def _read_functions(path: Path) -> dict[str, ca.Function] | None:
+    """The Functions of a cache file by name; None when it is missing, unreadable, or its
+    content does not match its checksum (a damaged file is rebuilt, never trusted)."""
+    try:
+        header, digest, names, payload = path.read_text().split("\n", 3)
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    if header != _CACHE_HEADER or hashlib.sha1(payload.encode()).hexdigest() != digest:
+        return None
+    try:
+        stream = ca.StringDeserializer(payload)
+        return {name: stream.unpack() for name in names.split(",")}
+    except RuntimeError:
+        return None
+
+
+def _write_functions(path: Path, functions: dict[str, ca.Function]) -> None:
+    """Write a cache file (to a temporary name, renamed into place); an unwritable directory
+    leaves no file (the next process builds the Functions again)."""
+    stream = ca.StringSerializer()
+    for fn in functions.values():
+        stream.pack(fn)
+    payload = stream.encode()
+    digest = hashlib.sha1(payload.encode()).hexdigest()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+        tmp.write_text("\n".join([_CACHE_HEADER, digest, ",".join(functions), payload]))
+        os.replace(tmp, path)
+    except OSError:
+        pass
+
+
+def _model(fn: dict[str, ca.Function]) -> BipedModel:
+    """The model of the Functions :func:`_functions` returns."""
+    stance = Phase(
+        name="single_support",
+        ode=fn["ode"],
+        residual=fn["residual"],
+        outputs=fn["outputs"],
+        energy=fn["energy"],
+        state_names=STATE_NAMES,
+        input_names=INPUT_NAMES,
+        param_names=PARAM_NAMES,
+    )
+    transition = ImplicitTransition(name="impact", variables=(("dqe_plus", 7), ("impulse", 2)),
+                                    residual=fn["impact_residual"], post=fn["impact_transition"])
+    return BipedModel(
+        stance=stance,
+        impact=fn["impact"],
+        impact_residual=fn["impact_residual"],
+        impact_post=fn["impact_post"],
+        angular_momentum=fn["angular_momentum"],
+        kinematics=fn["kinematics"],
+        forward_dynamics=fn["forward_dynamics"],
+        impact_transition=transition,
+    )
+
+
+def _functions() -> dict[str, ca.Function]:
+    """Every Function of the model, built from its equations, by name."""
     q = ca.SX.sym("q", 5)
     dq = ca.SX.sym("dq", 5)
     ddq = ca.SX.sym("ddq", 5)
@@ -336,10 +432,8 @@ def build_biped() -> BipedModel:
         "biped_impact_post", [x, dqe_plus], [x_plus, lifted],
         ["x", "dqe_plus"], ["x_plus", "lifted_foot_velocity"],
     )
-    transition = ImplicitTransition(
-        name="impact", variables=(("dqe_plus", 7), ("impulse", 2)), residual=impact_residual,
-        post=ca.Function("biped_impact_transition", [x, dqe_plus, impulse], [x_plus, lifted],
-                         ["x", "dqe_plus", "impulse"], ["x_plus", "lifted_foot_velocity"]))
+    impact_transition = ca.Function("biped_impact_transition", [x, dqe_plus, impulse], [x_plus, lifted],
+                                    ["x", "dqe_plus", "impulse"], ["x_plus", "lifted_foot_velocity"])
     KKT = ca.blockcat([[De, -E.T], [E, ca.SX.zeros(2, 2)]])
     sol = ca.solve(KKT, ca.vertcat(De @ dqe_minus, 0, 0))
     impact = ca.Function(
@@ -348,23 +442,6 @@ def build_biped() -> BipedModel:
         ["x", "p"], ["x_plus", "impulse", "lifted_foot_velocity"],
     )
 
-    stance = Phase(
-        name="single_support",
-        ode=ode,
-        residual=residual,
-        outputs=outputs,
-        energy=energy,
-        state_names=STATE_NAMES,
-        input_names=INPUT_NAMES,
-        param_names=PARAM_NAMES,
-    )
-    return BipedModel(
-        stance=stance,
-        impact=impact,
-        impact_residual=impact_residual,
-        impact_post=impact_post,
-        angular_momentum=angular_momentum,
-        kinematics=kinematics,
-        forward_dynamics=forward,
-        impact_transition=transition,
-    )
+    return {"ode": ode, "residual": residual, "outputs": outputs, "energy": energy, "impact": impact,
+            "impact_residual": impact_residual, "impact_post": impact_post, "impact_transition": impact_transition,
+            "angular_momentum": angular_momentum, "kinematics": kinematics, "forward_dynamics": forward}

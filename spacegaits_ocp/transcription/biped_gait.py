@@ -48,6 +48,7 @@ from spacegaits_ocp.transcription.collocation import CollocationScheme, GridScal
 from spacegaits_ocp.transcription.costs import CostExpressions, build_costs, energy_integrand
 from spacegaits_ocp.transcription.multiphase import ImplicitMap, MultiphaseOCP, PhaseSetup
 from spacegaits_ocp.transcription.nlp import NLP, NLPResult
+from spacegaits_ocp.transcription.solution import evaluate_columns
 
 PHASE = "single_support"
 
@@ -316,10 +317,10 @@ class BipedGaitOCP:
             u1, u2 [N m], u3, u4 [N].
         """
         N, d = self.grid.N, self.scheme.degree
-        ode = self.model.stance.ode.map(N * d)
+        ode = self.model.stance.ode
         P = np.tile(p[:, None], N * d)
-        drift = np.array(ode(Xc, np.zeros((4, N * d)), P))[5:]
-        gain = np.stack([np.array(ode(Xc, np.tile(e[:, None], N * d), P))[5:] - drift for e in np.eye(4)],
+        drift = evaluate_columns(ode, Xc, np.zeros((4, N * d)), P)[0][5:]
+        gain = np.stack([evaluate_columns(ode, Xc, np.tile(e[:, None], N * d), P)[0][5:] - drift for e in np.eye(4)],
                         axis=-1)  # (5, N d, 4): d ddq / d u
         rows = gain.reshape(5, N, d, 4).transpose(1, 2, 0, 3).reshape(N, 5 * d, 4)
         rhs = (ddq - drift).reshape(5, N, d).transpose(1, 2, 0).reshape(N, 5 * d)
@@ -337,11 +338,11 @@ class BipedGaitOCP:
         vals = {"T": T, f"{PHASE}.Xc": Xc, f"{PHASE}.U": U, "impact.impulse": impulse,
                 "impact.dqe_plus": dqe_plus,
                 f"{PHASE}.X": Xmesh[:, :1] if self.scheme.end_is_collocated else Xmesh,
-                f"{PHASE}.A0": np.array(ode.map(N)(Xmesh[:, :N], U, P))}
+                f"{PHASE}.A0": evaluate_columns(ode, Xmesh[:, :N], U, P)[0]}
         if self.k_free:
             vals["k"] = k
         if not self.scheme.end_is_collocated:
-            vals[f"{PHASE}.A1"] = np.array(ode.map(N)(Xmesh[:, 1:], U, P))
+            vals[f"{PHASE}.A1"] = evaluate_columns(ode, Xmesh[:, 1:], U, P)[0]
         self._fill_slacks(vals, Xc, U)
         return self.nlp.vector(vals)
 

@@ -6,12 +6,64 @@ inputs are constant on each interval, exactly as the NLP defined them.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 
+from spacegaits_ocp.fast_function import FastFunction
 from spacegaits_ocp.models.biped import BipedModel, BipedParameters
 from spacegaits_ocp.transcription.collocation import CollocationScheme
+from spacegaits_ocp.transcription.kernels import compiled_kernel
+
+#: Functions kept compiled by :func:`evaluate_columns` (an LRU cache), and column counts kept
+#: per Function.
+EVALUATORS_KEPT = 16
+COLUMN_COUNTS_KEPT = 8
+#: id(Function) -> (Function, compiled Function, {columns: FastFunction of its map}); the entry
+#: holds the Function, so that its id stays its own while the entry lives.
+_EVALUATORS: OrderedDict[int, tuple[ca.Function, ca.Function, OrderedDict]] = OrderedDict()
+
+
+def evaluate_columns(fn: ca.Function, *args: np.ndarray) -> list[np.ndarray]:
+    """``fn`` evaluated at every column of its arguments, compiled to C without derivatives
+    (:func:`~spacegaits_ocp.transcription.kernels.compiled_kernel`: the same arithmetic as the SX
+    Function, so the same numbers, without CasADi's virtual machine) and called through
+    preallocated buffers (:class:`~spacegaits_ocp.fast_function.FastFunction`) instead of one
+    ``DM`` conversion per argument.  For the dense numeric evaluations of the model's ode and
+    outputs (sampling, checks, guesses); an SX Function is compiled once per process.
+
+    Parameters
+    ----------
+    fn : casadi.Function
+        Dense inputs ``(n_i, 1)`` and outputs ``(m_j, 1)``.
+    *args : numpy.ndarray
+        One per input, ``(n_i, n)``: n columns each.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        ``(m_j, n)`` per output.
+    """
+    args = [np.asarray(a, float) for a in args]
+    n = args[0].shape[1]
+    entry = _EVALUATORS.get(id(fn))
+    if entry is None or entry[0] is not fn:
+        compiled = compiled_kernel(fn, derivatives=False)[0] if fn.is_a("SXFunction") else fn
+        entry = (fn, compiled, OrderedDict())
+        _EVALUATORS[id(fn)] = entry
+        if len(_EVALUATORS) > EVALUATORS_KEPT:
+            _EVALUATORS.popitem(last=False)
+    _EVALUATORS.move_to_end(id(fn))
+    columns = entry[2]
+    if n not in columns:
+        columns[n] = FastFunction(entry[1].map(n))
+        if len(columns) > COLUMN_COUNTS_KEPT:
+            columns.popitem(last=False)
+    columns.move_to_end(n)
+    out = columns[n](*[a.ravel(order="F") for a in args])
+    return [o.reshape(fn.size1_out(j), n, order="F") for j, o in enumerate(out)]
 
 
 @dataclass
@@ -172,9 +224,8 @@ class Solution:
         n = t.size
         P = np.tile(self.p[:, None], n)
         stance = self.model.stance
-        xdot = np.array(stance.ode.map(n)(X, U, P))
-        out = stance.outputs.map(n)(X, xdot, U, P)
-        named = dict(zip(stance.outputs.name_out(), [np.array(o) for o in out]))
+        (xdot,) = evaluate_columns(stance.ode, X, U, P)
+        named = dict(zip(stance.outputs.name_out(), evaluate_columns(stance.outputs, X, xdot, U, P)))
         table = {"t": t}
         for i, name in enumerate(stance.state_names):
             table[name] = X[i]

@@ -20,6 +20,7 @@ from spacegaits_ocp.solve.backends.base import Backend
 from spacegaits_ocp.solve.checks.biped import check_solution
 from spacegaits_ocp.solve.result import CheckReport
 from spacegaits_ocp.transcription.biped_gait import PHASE, BipedGaitOCP
+from spacegaits_ocp.transcription.kernels import cache_dir
 from spacegaits_ocp.transcription.mesh import refine
 from spacegaits_ocp.transcription.nlp import NLPResult
 from spacegaits_ocp.transcription.solution import Solution
@@ -111,9 +112,10 @@ class BipedBackend(Backend):
 
     @property
     def model(self):
-        """The biped's CasADi Functions, built once per back end."""
+        """The biped's CasADi Functions, once per back end (kept serialized in the kernel cache
+        directory between processes: :func:`~spacegaits_ocp.models.biped.build_biped`)."""
         if self._model is None:
-            self._model = build_biped()
+            self._model = build_biped(cache_dir())
         return self._model
 
     def ipopt_options(self, ocp, warm):

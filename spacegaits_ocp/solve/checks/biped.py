@@ -28,7 +28,7 @@ import numpy as np
 from spacegaits_ocp.simulate.reintegrate import integrate_passive, reintegrate
 from spacegaits_ocp.solve.result import Check, CheckReport
 from spacegaits_ocp.transcription.clearance import clearance_profile
-from spacegaits_ocp.transcription.solution import Solution
+from spacegaits_ocp.transcription.solution import Solution, evaluate_columns
 
 
 def check_solution(sol: Solution, tolerances: dict, clearance: bool, clearance_height: float = 0.0,
@@ -60,9 +60,8 @@ def check_solution(sol: Solution, tolerances: dict, clearance: bool, clearance_h
     # Path constraints on the dense grid of the integrated (physical) trajectory.
     n = reint.t_dense.size
     P = np.tile(p[:, None], n)
-    xdot = np.array(stance.ode.map(n)(reint.x_dense, reint.u_dense, P))
-    out = dict(zip(stance.outputs.name_out(),
-                   [np.array(o) for o in stance.outputs.map(n)(reint.x_dense, xdot, reint.u_dense, P)]))
+    (xdot,) = evaluate_columns(stance.ode, reint.x_dense, reint.u_dense, P)
+    out = dict(zip(stance.outputs.name_out(), evaluate_columns(stance.outputs, reint.x_dense, xdot, reint.u_dense, P)))
     weight = par.total_mass * par.gravity
     Fx, Fy = out["grf"]
     mu = par.friction
@@ -175,7 +174,7 @@ def passive_energy_check(sol: Solution, tolerance: float) -> Check:
     stance, p = sol.model.stance, sol.p
     _, xs = integrate_passive(stance.ode, sol.X[:, 0], sol.step_time, stance.nu, p)
     n = xs.shape[1]
-    E = sum(np.array(e).ravel() for e in stance.energy.map(n)(xs, np.tile(p[:, None], n)))
+    E = sum(e.ravel() for e in evaluate_columns(stance.energy, xs, np.tile(p[:, None], n)))
     scale = max(abs(E[0]), float(np.max(np.abs(E))), 1e-12)
     return Check("passive_energy", float(np.max(np.abs(E - E[0]))) / scale, tolerance,
                  "max |E - E0| / |E0|, u = 0")
