@@ -348,7 +348,7 @@ def _scatter(rows, cols, vals, src, shape, n_src, local: ca.MX) -> ca.MX:
     src, vals = np.asarray(src), np.asarray(vals, float)
     single = counts[target] == 1  # the terms that are their entry's only one
     order = np.argsort(target[single])
-    nz = local[src[single][order].tolist()] * ca.DM(vals[single][order])
+    nz = local[src[single][order].tolist()] * ca.DM(vals[single][order].tolist())  # a list converts faster
     multi = np.flatnonzero(counts > 1)
     if multi.size:
         row_of = np.full(uniq.size, -1)
@@ -403,7 +403,8 @@ def _pattern(keys: np.ndarray, shape: tuple[int, int]) -> ca.Sparsity:
     """The Sparsity of ``shape`` with a nonzero at each of the sorted, distinct column-major
     positions ``keys`` (col * nrow + row), built from its compressed columns."""
     colind = np.r_[0, np.cumsum(np.bincount(keys // shape[0], minlength=shape[1]))]
-    return ca.Sparsity(shape[0], shape[1], colind.tolist(), (keys % shape[0]).tolist())
+    # one list [nrow, ncol, colind, row] converts faster than two
+    return ca.Sparsity.compressed(np.r_[shape[0], shape[1], colind, keys % shape[0]].tolist())
 
 
 class _Csc:

@@ -17,22 +17,23 @@ from spacegaits_ocp.models.biped import BipedModel, BipedParameters
 from spacegaits_ocp.transcription.collocation import CollocationScheme
 from spacegaits_ocp.transcription.kernels import compiled_kernel
 
-#: Functions kept compiled by :func:`evaluate_columns` (an LRU cache), and column counts kept
-#: per Function.
+#: Functions kept compiled by :func:`evaluate_columns` (an LRU cache).
 EVALUATORS_KEPT = 16
-COLUMN_COUNTS_KEPT = 8
-#: id(Function) -> (Function, compiled Function, {columns: FastFunction of its map}); the entry
-#: holds the Function, so that its id stays its own while the entry lives.
-_EVALUATORS: OrderedDict[int, tuple[ca.Function, ca.Function, OrderedDict]] = OrderedDict()
+#: Columns per evaluation of a compiled Function's map (the last block of a call is padded).
+COLUMN_BLOCK = 64
+#: id(Function) -> (Function, FastFunction of its compiled map over COLUMN_BLOCK columns); the
+#: entry holds the Function, so that its id stays its own while the entry lives.
+_EVALUATORS: OrderedDict[int, tuple[ca.Function, FastFunction]] = OrderedDict()
 
 
 def evaluate_columns(fn: ca.Function, *args: np.ndarray) -> list[np.ndarray]:
     """``fn`` evaluated at every column of its arguments, compiled to C without derivatives
     (:func:`~spacegaits_ocp.transcription.kernels.compiled_kernel`: the same arithmetic as the SX
     Function, so the same numbers, without CasADi's virtual machine) and called through
-    preallocated buffers (:class:`~spacegaits_ocp.fast_function.FastFunction`) instead of one
-    ``DM`` conversion per argument.  For the dense numeric evaluations of the model's ode and
-    outputs (sampling, checks, guesses); an SX Function is compiled once per process.
+    preallocated buffers (:class:`~spacegaits_ocp.fast_function.FastFunction`) on blocks of
+    :data:`COLUMN_BLOCK` columns instead of one ``DM`` conversion per argument.  For the dense
+    numeric evaluations of a model's Functions (sampling, checks, guesses); an SX Function is
+    compiled once per process, any other Function is evaluated as it is.
 
     Parameters
     ----------
@@ -46,24 +47,27 @@ def evaluate_columns(fn: ca.Function, *args: np.ndarray) -> list[np.ndarray]:
     list of numpy.ndarray
         ``(m_j, n)`` per output.
     """
-    args = [np.asarray(a, float) for a in args]
-    n = args[0].shape[1]
     entry = _EVALUATORS.get(id(fn))
     if entry is None or entry[0] is not fn:
         compiled = compiled_kernel(fn, derivatives=False)[0] if fn.is_a("SXFunction") else fn
-        entry = (fn, compiled, OrderedDict())
+        entry = (fn, FastFunction(compiled.map(COLUMN_BLOCK)))
         _EVALUATORS[id(fn)] = entry
         if len(_EVALUATORS) > EVALUATORS_KEPT:
             _EVALUATORS.popitem(last=False)
     _EVALUATORS.move_to_end(id(fn))
-    columns = entry[2]
-    if n not in columns:
-        columns[n] = FastFunction(entry[1].map(n))
-        if len(columns) > COLUMN_COUNTS_KEPT:
-            columns.popitem(last=False)
-    columns.move_to_end(n)
-    out = columns[n](*[a.ravel(order="F") for a in args])
-    return [o.reshape(fn.size1_out(j), n, order="F") for j, o in enumerate(out)]
+    block = entry[1]
+    args = [np.asarray(a, float) for a in args]
+    n = args[0].shape[1]
+    out = [np.empty((fn.size1_out(j), n)) for j in range(fn.n_out())]
+    for start in range(0, n, COLUMN_BLOCK):
+        cols = [a[:, start:start + COLUMN_BLOCK] for a in args]
+        m = cols[0].shape[1]
+        if m < COLUMN_BLOCK:  # repeat the last column: values the model is defined at
+            cols = [np.pad(c, ((0, 0), (0, COLUMN_BLOCK - m)), mode="edge") for c in cols]
+        res = block.call_nocopy(*[c.ravel(order="F") for c in cols])
+        for o, r in zip(out, res):
+            o[:, start:start + m] = r.reshape(o.shape[0], COLUMN_BLOCK, order="F")[:, :m]
+    return out
 
 
 @dataclass
