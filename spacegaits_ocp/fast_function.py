@@ -7,6 +7,10 @@ preallocated numpy arrays in about 3 us.  :class:`FastFunction` wraps that.
 
 from __future__ import annotations
 
+from collections import OrderedDict
+from collections.abc import Callable, Hashable
+from typing import Any
+
 import casadi as ca
 import numpy as np
 
@@ -59,4 +63,35 @@ class FastFunction:
         return self._res
 
 
-__all__ = ["FastFunction"]
+class PerFunction:
+    """A least-recently-used cache of values made from a CasADi Function (a compiled version, a
+    derivative Function, an evaluator), keyed by the Function's identity and further parts.
+
+    An entry holds its Function, so that the Function's ``id`` stays its own while the entry
+    lives (a Function freed and another allocated at its address is never taken for it).
+
+    Parameters
+    ----------
+    size : int
+        Entries kept.
+    """
+
+    def __init__(self, size: int):
+        self.size = size
+        self._entries: OrderedDict[tuple, tuple[ca.Function, Any]] = OrderedDict()
+
+    def get(self, fn: ca.Function, make: Callable[[], Any], *key: Hashable) -> Any:
+        """The value of (``fn``, ``key``), made by ``make()`` on first use."""
+        k = (id(fn), *key)
+        hit = self._entries.get(k)
+        if hit is not None and hit[0] is fn:
+            self._entries.move_to_end(k)
+            return hit[1]
+        value = make()
+        self._entries[k] = (fn, value)
+        if len(self._entries) > self.size:
+            self._entries.popitem(last=False)
+        return value
+
+
+__all__ = ["FastFunction", "PerFunction"]

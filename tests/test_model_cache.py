@@ -5,10 +5,13 @@ keys and the same numbers), a damaged or stale file must never be read, and a co
 evaluation must give the SX Function's numbers exactly.
 """
 
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 import pytest
 
+from spacegaits_ocp.fast_function import PerFunction
 from spacegaits_ocp.models import biped
 from spacegaits_ocp.solve.backends.biped import BipedCollocation
 from spacegaits_ocp.transcription import kernels
@@ -65,7 +68,7 @@ def test_a_damaged_cache_file_is_rebuilt(tmp_path, damage):
 def test_the_cache_file_is_named_by_the_source_and_the_casadi_version(tmp_path, monkeypatch):
     path = biped.model_cache_path(tmp_path)
     source = tmp_path / "biped.py"
-    source.write_bytes(open(biped.__file__, "rb").read() + b"\n# changed\n")
+    source.write_bytes(Path(biped.__file__).read_bytes() + b"\n# changed\n")
     with monkeypatch.context() as m:
         m.setattr(biped, "__file__", str(source))
         assert biped.model_cache_path(tmp_path) != path
@@ -85,7 +88,7 @@ def test_an_unusable_cache_directory_still_builds(tmp_path):
 
 def test_the_back_end_keeps_its_model_under_spacegaits_cache(tmp_path, monkeypatch):
     monkeypatch.setenv(kernels.CACHE_ENV, str(tmp_path))
-    BipedCollocation().model
+    assert BipedCollocation().model.stance.ode.name() == "biped_stance_ode"
     assert biped.model_cache_path(tmp_path / "kernels").is_file()
 
 
@@ -109,3 +112,23 @@ def test_compiled_columns_are_the_sx_functions_numbers(tmp_path, monkeypatch):
     x = ca.MX.sym("x", 2)
     fn = ca.Function("mx_square", [x], [x * x])
     assert np.array_equal(evaluate_columns(fn, np.array([[1.0, 2.0], [3.0, 4.0]]))[0], [[1.0, 4.0], [9.0, 16.0]])
+
+
+def test_per_function_values_follow_the_function_and_the_key():
+    x = ca.SX.sym("x")
+    f, g = ca.Function("f", [x], [x]), ca.Function("g", [x], [2 * x])
+    memo = PerFunction(2)
+    made = []
+
+    def make(tag):
+        made.append(tag)
+        return tag
+
+    assert memo.get(f, lambda: make("f")) == "f"
+    assert memo.get(f, lambda: make("again")) == "f"  # kept
+    assert memo.get(f, lambda: make("f1"), 1) == "f1"  # another key of the same Function
+    assert memo.get(f, lambda: make("again")) == "f"  # now (f, 1) is the least recently used
+    assert memo.get(g, lambda: make("g")) == "g"  # ... and goes
+    assert memo.get(f, lambda: make("again")) == "f"
+    assert memo.get(f, lambda: make("f1 again"), 1) == "f1 again"
+    assert made == ["f", "f1", "g", "f1 again"]

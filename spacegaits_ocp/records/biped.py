@@ -45,7 +45,6 @@ of ``fractions``; read back they are interpolated linearly.
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
@@ -122,11 +121,13 @@ def write_trajectory(sol: Solution, path: Path) -> dict[str, np.ndarray]:
     names = [c for c, _, _ in TRAJECTORY_COLUMNS]
     n = table["t"].size
     table["phase"] = np.array([sol.model.stance.name] * n)
+    # csv's excel dialect as csv.writer writes it (every name and the phase are plain words that
+    # need no quoting), one format per row: about a third of the time of a writer call per row
+    row = ",".join("%s" if c == "phase" else "%.10g" for c in names) + "\r\n"
+    columns = [table[c].tolist() for c in names]
     with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(names)
-        for i in range(n):
-            w.writerow([table[c][i] if c == "phase" else f"{table[c][i]:.10g}" for c in names])
+        fh.write(",".join(names) + "\r\n")
+        fh.write("".join(row % values for values in zip(*columns)))
     return table
 
 

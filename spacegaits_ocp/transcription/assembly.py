@@ -33,15 +33,22 @@ Hessian  H   = triu( hess_z L0 + E^T H_v E + sum_i qbar_i hess_z Q_i ),
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+from spacegaits_ocp.fast_function import PerFunction
 from spacegaits_ocp.transcription.kernels import (
     constraint_jacobian_kernel,
     lagrangian_hessian_kernel,
 )
+
+#: The interval kernels' derivative Functions, by kernel: a refined mesh's NLP has the same
+#: interval Function (the collocation's kernel cache) and reuses them instead of loading them
+#: from its library and wrapping them again.
+_DERIVATIVE_KERNELS = PerFunction(32)
 
 
 @dataclass
@@ -208,7 +215,8 @@ class KernelAssembly:
         src_off = 0
         for lay in self.layouts:
             _, nz_c, r_loc, c_loc, nnz = _mapped_blocks(
-                lay, constraint_jacobian_kernel(lay.call.F, lay.call.library))
+                lay, _DERIVATIVE_KERNELS.get(lay.call.F, partial(constraint_jacobian_kernel, lay.call.F, lay.call.library),
+                                             "jacobian", lay.call.library))
             local_nz.append(nz_c)
             yk = lay.y_index[:, r_loc].ravel()        # Y entry of each (interval, local nonzero)
             vk = lay.v_index[:, c_loc].ravel()
@@ -247,7 +255,8 @@ class KernelAssembly:
             c = lay.call
             ybar = self._ybar_inputs(lay)
             out, nz_c, r_loc, c_loc, nnz = _mapped_blocks(
-                lay, lagrangian_hessian_kernel(c.F, c.library, gradient=lay.has_q), *ybar)
+                lay, _DERIVATIVE_KERNELS.get(c.F, partial(lagrangian_hessian_kernel, c.F, c.library, gradient=lay.has_q),
+                                             "hessian", c.library, lay.has_q), *ybar)
             if lay.has_q:
                 grads.append((out[1], lay.v_index))
             local_nz.append(nz_c)

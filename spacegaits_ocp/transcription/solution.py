@@ -6,24 +6,25 @@ inputs are constant on each interval, exactly as the NLP defined them.
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
-from spacegaits_ocp.fast_function import FastFunction
+from spacegaits_ocp.fast_function import FastFunction, PerFunction
 from spacegaits_ocp.models.biped import BipedModel, BipedParameters
 from spacegaits_ocp.transcription.collocation import CollocationScheme
 from spacegaits_ocp.transcription.kernels import compiled_kernel
 
-#: Functions kept compiled by :func:`evaluate_columns` (an LRU cache).
-EVALUATORS_KEPT = 16
 #: Columns per evaluation of a compiled Function's map (the last block of a call is padded).
 COLUMN_BLOCK = 64
-#: id(Function) -> (Function, FastFunction of its compiled map over COLUMN_BLOCK columns); the
-#: entry holds the Function, so that its id stays its own while the entry lives.
-_EVALUATORS: OrderedDict[int, tuple[ca.Function, FastFunction]] = OrderedDict()
+#: The FastFunction of each Function's compiled map over COLUMN_BLOCK columns.
+_EVALUATORS = PerFunction(16)
+
+
+def _column_evaluator(fn: ca.Function) -> FastFunction:
+    compiled = compiled_kernel(fn, derivatives=False)[0] if fn.is_a("SXFunction") else fn
+    return FastFunction(compiled.map(COLUMN_BLOCK))
 
 
 def evaluate_columns(fn: ca.Function, *args: np.ndarray) -> list[np.ndarray]:
@@ -47,15 +48,7 @@ def evaluate_columns(fn: ca.Function, *args: np.ndarray) -> list[np.ndarray]:
     list of numpy.ndarray
         ``(m_j, n)`` per output.
     """
-    entry = _EVALUATORS.get(id(fn))
-    if entry is None or entry[0] is not fn:
-        compiled = compiled_kernel(fn, derivatives=False)[0] if fn.is_a("SXFunction") else fn
-        entry = (fn, FastFunction(compiled.map(COLUMN_BLOCK)))
-        _EVALUATORS[id(fn)] = entry
-        if len(_EVALUATORS) > EVALUATORS_KEPT:
-            _EVALUATORS.popitem(last=False)
-    _EVALUATORS.move_to_end(id(fn))
-    block = entry[1]
+    block = _EVALUATORS.get(fn, lambda: _column_evaluator(fn))
     args = [np.asarray(a, float) for a in args]
     n = args[0].shape[1]
     out = [np.empty((fn.size1_out(j), n)) for j in range(fn.n_out())]
