@@ -6,8 +6,9 @@ Run: ``python benchmarks/overhead.py [--repeat R]``.  Writes a copy of the shipp
 3). Each run reports its whole wall time, IPOPT's wall time from the ``summary.json`` it wrote
 (all the solves of the refinement), and the difference: imports, NLP and solver builds,
 checks, writing the files. It also reports the wall time of ``python -c "import
-spacegaits_ocp.cli"``, the import share. Target (issue 6): under 0.7 s outside IPOPT on this
-2-core machine with a warm kernel cache.
+spacegaits_ocp.cli"``, the import share, and the median of the runs. Target (issue 12): under
+0.7 s outside IPOPT on this 2-core machine with a warm kernel cache (the compiled kernels and the
+biped model's serialized Functions, :func:`~spacegaits_ocp.models.biped.build_biped`, in it).
 
 The runs write Python's bytecode cache as an installed package does (``PYTHONDONTWRITEBYTECODE``
 is dropped from their environment), and one untimed run first fills it: otherwise every run
@@ -19,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -73,9 +75,12 @@ def main(argv=None) -> int:
         problem.write_text(text.replace("[search]\n", local, 1) if "\n[search]\n" in text else text + "\n" + local)
         run_once(work, problem)  # fills the bytecode cache
         print(f"{'run':>4s} {'total s':>8s} {'IPOPT s':>8s} {'outside IPOPT s':>16s}")
+        outside = []
         for i in range(args.repeat):
             wall, ipopt = run_once(work, problem)
+            outside.append(wall - ipopt)
             print(f"{i:4d} {wall:8.2f} {ipopt:8.2f} {wall - ipopt:16.2f}", flush=True)
+        print(f"median outside IPOPT: {statistics.median(outside):.3f} s")
         print(f"import spacegaits_ocp.cli: {import_time(work):.2f} s")
     return 0
 

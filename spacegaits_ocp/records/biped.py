@@ -111,8 +111,9 @@ def trajectory_times(sol: Solution, per_interval: int = 6) -> np.ndarray:
     subdivision of each interval, from 0 to T."""
     edges = sol.mesh_times
     parts = [np.linspace(edges[k], edges[k + 1], per_interval, endpoint=False) for k in range(sol.N)]
-    t = np.unique(np.concatenate(parts + [sol.collocation_times, [edges[-1]]]))
-    return t
+    t = np.sort(np.concatenate(parts + [sol.collocation_times, [edges[-1]]]))
+    # np.unique's values without its import of numpy.ma (about 10 ms, its first use in a process)
+    return t[np.r_[True, t[1:] != t[:-1]]]
 
 
 def write_trajectory(sol: Solution, path: Path) -> dict[str, np.ndarray]:

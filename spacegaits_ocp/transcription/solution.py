@@ -6,6 +6,7 @@ inputs are constant on each interval, exactly as the NLP defined them.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -18,7 +19,8 @@ from spacegaits_ocp.transcription.kernels import compiled_kernel
 
 #: Columns per evaluation of a compiled Function's map (the last block of a call is padded).
 COLUMN_BLOCK = 64
-#: The FastFunction of each Function's compiled map over COLUMN_BLOCK columns.
+#: The FastFunction of each Function's compiled map over COLUMN_BLOCK columns, per thread (its
+#: buffers are its own).
 _EVALUATORS = PerFunction(16)
 
 
@@ -48,7 +50,7 @@ def evaluate_columns(fn: ca.Function, *args: np.ndarray) -> list[np.ndarray]:
     list of numpy.ndarray
         ``(m_j, n)`` per output.
     """
-    block = _EVALUATORS.get(fn, lambda: _column_evaluator(fn))
+    block = _EVALUATORS.get(fn, lambda: _column_evaluator(fn), threading.get_ident())
     args = [np.asarray(a, float) for a in args]
     n = args[0].shape[1]
     out = [np.empty((fn.size1_out(j), n)) for j in range(fn.n_out())]
