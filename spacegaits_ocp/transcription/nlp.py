@@ -219,6 +219,14 @@ class NLP:
         groups = {name: (off, size) for name, off, size in self.constraint_groups()}
         lam_all = np.r_[np.abs(res.lam_w), np.abs(res.lam_g)]
         floor = active_tolerance * max(float(lam_all.max()) if lam_all.size else 0.0, 1e-300)
+        # every symbolic d g / d key at res.w, from one Function of w
+        symbolic = [t for t in self._keys if t.kind == "expression" and isinstance(t.derivative, (ca.MX, ca.SX))]
+        evaluated = {}
+        if symbolic:
+            values = self.function("key_derivatives", ca.vertcat(*[ca.vec(t.derivative) for t in symbolic]))(res.w)
+            values = np.array(values).ravel()
+            ends = np.cumsum([t.derivative.numel() for t in symbolic])
+            evaluated = {id(t): v for t, v in zip(symbolic, np.split(values, ends[:-1]))}
         out = []
         for term in self._keys:
             if term.target in self._blocks:
@@ -235,9 +243,7 @@ class NLP:
                     if np.size(term.upper) in (1, n) else np.ravel(term.upper, order="F")
                 value = float(-np.sum(np.where(lam > 0, lam * dub, lam * dlb)))
             else:
-                d = term.derivative
-                if isinstance(d, (ca.MX, ca.SX)):
-                    d = np.array(self.function("key_derivative", ca.vec(d))(res.w)).ravel()
+                d = evaluated.get(id(term), term.derivative)
                 value = float(np.sum(lam * np.broadcast_to(np.asarray(d, float).ravel(), (n,))))
             out.append({"key": term.key, "constraint": term.target, "d_cost_d_value": value,
                         "active_rows": int(np.sum(np.abs(lam) > floor)), "rows": int(n), "unit": term.unit})
