@@ -337,10 +337,12 @@ def _per_interval(sizes: list[int], n: int, reduced, col: list, val: list) -> tu
     b = np.empty((n, sizes.sum()))
     for i in range(sizes.size):
         cols = np.flatnonzero(inp == i)
-        for k in range(n):
-            entry = pos[cols] + (0 if shared[cols[0]] else k * sizes[i])
-            a[k, cols] = np.asarray(col[i])[entry]
-            b[k, cols] = np.asarray(val[i])[entry]
+        if not cols.size:
+            continue
+        step = 0 if shared[cols[0]] else sizes[i]
+        entry = pos[cols][None, :] + step * np.arange(n)[:, None]  # (n, entries) into the argument
+        a[:, cols] = np.asarray(col[i])[entry]
+        b[:, cols] = np.asarray(val[i])[entry]
     return a, b
 
 
