@@ -45,7 +45,6 @@ of ``fractions``; read back they are interpolated linearly.
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
@@ -112,8 +111,9 @@ def trajectory_times(sol: Solution, per_interval: int = 6) -> np.ndarray:
     subdivision of each interval, from 0 to T."""
     edges = sol.mesh_times
     parts = [np.linspace(edges[k], edges[k + 1], per_interval, endpoint=False) for k in range(sol.N)]
-    t = np.unique(np.concatenate(parts + [sol.collocation_times, [edges[-1]]]))
-    return t
+    t = np.sort(np.concatenate(parts + [sol.collocation_times, [edges[-1]]]))
+    # np.unique's values without its import of numpy.ma (about 10 ms, its first use in a process)
+    return t[np.r_[True, t[1:] != t[:-1]]]
 
 
 def write_trajectory(sol: Solution, path: Path) -> dict[str, np.ndarray]:
@@ -122,11 +122,13 @@ def write_trajectory(sol: Solution, path: Path) -> dict[str, np.ndarray]:
     names = [c for c, _, _ in TRAJECTORY_COLUMNS]
     n = table["t"].size
     table["phase"] = np.array([sol.model.stance.name] * n)
+    # csv's excel dialect as csv.writer writes it (every name and the phase are plain words that
+    # need no quoting), one format per row: about a third of the time of a writer call per row
+    row = ",".join("%s" if c == "phase" else "%.10g" for c in names) + "\r\n"
+    columns = [table[c].tolist() for c in names]
     with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(names)
-        for i in range(n):
-            w.writerow([table[c][i] if c == "phase" else f"{table[c][i]:.10g}" for c in names])
+        fh.write(",".join(names) + "\r\n")
+        fh.write("".join(row % values for values in zip(*columns)))
     return table
 
 

@@ -33,15 +33,22 @@ Hessian  H   = triu( hess_z L0 + E^T H_v E + sum_i qbar_i hess_z Q_i ),
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+from spacegaits_ocp.fast_function import PerFunction
 from spacegaits_ocp.transcription.kernels import (
     constraint_jacobian_kernel,
     lagrangian_hessian_kernel,
 )
+
+#: The interval kernels' derivative Functions, by kernel: a refined mesh's NLP has the same
+#: interval Function (the collocation's kernel cache) and reuses them instead of loading them
+#: from its library and wrapping them again.
+_DERIVATIVE_KERNELS = PerFunction(32)
 
 
 @dataclass
@@ -208,7 +215,8 @@ class KernelAssembly:
         src_off = 0
         for lay in self.layouts:
             _, nz_c, r_loc, c_loc, nnz = _mapped_blocks(
-                lay, constraint_jacobian_kernel(lay.call.F, lay.call.library))
+                lay, _DERIVATIVE_KERNELS.get(lay.call.F, partial(constraint_jacobian_kernel, lay.call.F, lay.call.library),
+                                             "jacobian", lay.call.library))
             local_nz.append(nz_c)
             yk = lay.y_index[:, r_loc].ravel()        # Y entry of each (interval, local nonzero)
             vk = lay.v_index[:, c_loc].ravel()
@@ -247,7 +255,8 @@ class KernelAssembly:
             c = lay.call
             ybar = self._ybar_inputs(lay)
             out, nz_c, r_loc, c_loc, nnz = _mapped_blocks(
-                lay, lagrangian_hessian_kernel(c.F, c.library, gradient=lay.has_q), *ybar)
+                lay, _DERIVATIVE_KERNELS.get(c.F, partial(lagrangian_hessian_kernel, c.F, c.library, gradient=lay.has_q),
+                                             "hessian", c.library, lay.has_q), *ybar)
             if lay.has_q:
                 grads.append((out[1], lay.v_index))
             local_nz.append(nz_c)
@@ -328,10 +337,12 @@ def _per_interval(sizes: list[int], n: int, reduced, col: list, val: list) -> tu
     b = np.empty((n, sizes.sum()))
     for i in range(sizes.size):
         cols = np.flatnonzero(inp == i)
-        for k in range(n):
-            entry = pos[cols] + (0 if shared[cols[0]] else k * sizes[i])
-            a[k, cols] = np.asarray(col[i])[entry]
-            b[k, cols] = np.asarray(val[i])[entry]
+        if not cols.size:
+            continue
+        step = 0 if shared[cols[0]] else sizes[i]
+        entry = pos[cols][None, :] + step * np.arange(n)[:, None]  # (n, entries) into the argument
+        a[:, cols] = np.asarray(col[i])[entry]
+        b[:, cols] = np.asarray(val[i])[entry]
     return a, b
 
 
@@ -348,7 +359,7 @@ def _scatter(rows, cols, vals, src, shape, n_src, local: ca.MX) -> ca.MX:
     src, vals = np.asarray(src), np.asarray(vals, float)
     single = counts[target] == 1  # the terms that are their entry's only one
     order = np.argsort(target[single])
-    nz = local[src[single][order].tolist()] * ca.DM(vals[single][order])
+    nz = local[src[single][order].tolist()] * ca.DM(vals[single][order].tolist())  # a list converts faster
     multi = np.flatnonzero(counts > 1)
     if multi.size:
         row_of = np.full(uniq.size, -1)
@@ -403,7 +414,8 @@ def _pattern(keys: np.ndarray, shape: tuple[int, int]) -> ca.Sparsity:
     """The Sparsity of ``shape`` with a nonzero at each of the sorted, distinct column-major
     positions ``keys`` (col * nrow + row), built from its compressed columns."""
     colind = np.r_[0, np.cumsum(np.bincount(keys // shape[0], minlength=shape[1]))]
-    return ca.Sparsity(shape[0], shape[1], colind.tolist(), (keys % shape[0]).tolist())
+    # one list [nrow, ncol, colind, row] converts faster than two
+    return ca.Sparsity.compressed(np.r_[shape[0], shape[1], colind, keys % shape[0]].tolist())
 
 
 class _Csc:

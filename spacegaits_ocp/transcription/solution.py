@@ -6,12 +6,63 @@ inputs are constant on each interval, exactly as the NLP defined them.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 
+from spacegaits_ocp.fast_function import FastFunction, PerFunction
 from spacegaits_ocp.models.biped import BipedModel, BipedParameters
 from spacegaits_ocp.transcription.collocation import CollocationScheme
+from spacegaits_ocp.transcription.kernels import compiled_kernel
+
+#: Columns per evaluation of a compiled Function's map (the last block of a call is padded).
+COLUMN_BLOCK = 64
+#: The FastFunction of each Function's compiled map over COLUMN_BLOCK columns, per thread (its
+#: buffers are its own).
+_EVALUATORS = PerFunction(16)
+
+
+def _column_evaluator(fn: ca.Function) -> FastFunction:
+    compiled = compiled_kernel(fn, derivatives=False)[0] if fn.is_a("SXFunction") else fn
+    return FastFunction(compiled.map(COLUMN_BLOCK))
+
+
+def evaluate_columns(fn: ca.Function, *args: np.ndarray) -> list[np.ndarray]:
+    """``fn`` evaluated at every column of its arguments, compiled to C without derivatives
+    (:func:`~spacegaits_ocp.transcription.kernels.compiled_kernel`: the same arithmetic as the SX
+    Function, so the same numbers, without CasADi's virtual machine) and called through
+    preallocated buffers (:class:`~spacegaits_ocp.fast_function.FastFunction`) on blocks of
+    :data:`COLUMN_BLOCK` columns instead of one ``DM`` conversion per argument.  For the dense
+    numeric evaluations of a model's Functions (sampling, checks, guesses); an SX Function is
+    compiled once per process, any other Function is evaluated as it is.
+
+    Parameters
+    ----------
+    fn : casadi.Function
+        Dense inputs ``(n_i, 1)`` and outputs ``(m_j, 1)``.
+    *args : numpy.ndarray
+        One per input, ``(n_i, n)``: n columns each.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        ``(m_j, n)`` per output.
+    """
+    block = _EVALUATORS.get(fn, lambda: _column_evaluator(fn), threading.get_ident())
+    args = [np.asarray(a, float) for a in args]
+    n = args[0].shape[1]
+    out = [np.empty((fn.size1_out(j), n)) for j in range(fn.n_out())]
+    for start in range(0, n, COLUMN_BLOCK):
+        cols = [a[:, start:start + COLUMN_BLOCK] for a in args]
+        m = cols[0].shape[1]
+        if m < COLUMN_BLOCK:  # repeat the last column: values the model is defined at
+            cols = [np.pad(c, ((0, 0), (0, COLUMN_BLOCK - m)), mode="edge") for c in cols]
+        res = block.call_nocopy(*[c.ravel(order="F") for c in cols])
+        for o, r in zip(out, res):
+            o[:, start:start + m] = r.reshape(o.shape[0], COLUMN_BLOCK, order="F")[:, :m]
+    return out
 
 
 @dataclass
@@ -172,9 +223,8 @@ class Solution:
         n = t.size
         P = np.tile(self.p[:, None], n)
         stance = self.model.stance
-        xdot = np.array(stance.ode.map(n)(X, U, P))
-        out = stance.outputs.map(n)(X, xdot, U, P)
-        named = dict(zip(stance.outputs.name_out(), [np.array(o) for o in out]))
+        (xdot,) = evaluate_columns(stance.ode, X, U, P)
+        named = dict(zip(stance.outputs.name_out(), evaluate_columns(stance.outputs, X, xdot, U, P)))
         table = {"t": t}
         for i, name in enumerate(stance.state_names):
             table[name] = X[i]
