@@ -173,7 +173,7 @@ def lagrangian_hessian_kernel(F: ca.Function, library=None, gradient: bool = Fal
                        names_in + ["adj_" + name for name in names_out], out_names)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Part:
     """One call of a point Function inside a :class:`Composition`.
 
@@ -202,7 +202,7 @@ class Part:
         return _split(self.function, ca.mtimes(self.inputs, zv) + self.offset)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Composition:
     """A kernel made of calls of smaller Functions on affine maps of its inputs:
     ``y = sum_c P_c f_c(T_c z + c_c) + L z`` (z, y: the stacked inputs and outputs, see the module's
@@ -210,6 +210,8 @@ class Composition:
     ``dy/dz = sum_c P_c J_c T_c + L`` and ``H = sum_c T_c^T H_c(P_c^T ybar) T_c`` (J_c, H_c at
     T_c z + c_c), so that only one
     part's derivative code is generated and compiled however often it is called.
+
+    Compared and hashed by identity (a cache key of the kernel it belongs to).
 
     Attributes
     ----------
