@@ -23,7 +23,6 @@ import argparse
 import re
 import sys
 from pathlib import Path
-from types import SimpleNamespace
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # run as a script from a checkout
@@ -57,10 +56,10 @@ def _quadruped_layout(model: str):
 
 def quadruped_trajectory_columns(model: str) -> list[tuple[str, str, str]]:
     """The quadruped's trajectory.csv columns, from the back end's own list (no NLP is built:
-    the list needs only the model's plane layout)."""
-    from spacegaits_ocp.solve.backends.quadruped import trajectory_columns
+    the list needs only the model: a 3D phase is built, not compiled)."""
+    from spacegaits_ocp.solve.backends.quadruped import MODEL_BUILDERS, trajectory_columns
 
-    return trajectory_columns(SimpleNamespace(layout=_quadruped_layout(model), coronal=model == "quadruped_coronal"))
+    return trajectory_columns(MODEL_BUILDERS[model]())
 
 
 def quadruped_simulation_columns(model: str) -> list[tuple[str, str, str]]:
@@ -141,10 +140,12 @@ BLOCKS = {
     "problem_keys.biped": _problem_keys("biped"),
     "problem_keys.quadruped_sagittal": _problem_keys("quadruped_sagittal"),
     "problem_keys.quadruped_coronal": _problem_keys("quadruped_coronal"),
+    "problem_keys.quadruped_3d": _problem_keys("quadruped_3d"),
     "terrain_keys": _terrain_keys,
     "trajectory.biped": _biped_trajectory,
     "trajectory.quadruped_sagittal": lambda: columns_table(quadruped_trajectory_columns("quadruped_sagittal")),
     "trajectory.quadruped_coronal": lambda: columns_table(quadruped_trajectory_columns("quadruped_coronal")),
+    "trajectory.quadruped_3d": lambda: columns_table(quadruped_trajectory_columns("quadruped_3d")),
     "simulation.quadruped_sagittal": lambda: columns_table(quadruped_simulation_columns("quadruped_sagittal")),
     **{f"options.{name}": _command_options(name) for name in _command_names()},
 }

@@ -1,5 +1,6 @@
 """Problem files: TOML, validated key by key against :data:`SCHEMA` (biped) or
-:data:`QUADRUPED_SCHEMAS` (``model = "quadruped_sagittal"`` / ``"quadruped_coronal"``).
+:data:`QUADRUPED_SCHEMAS` (``model = "quadruped_sagittal"`` / ``"quadruped_coronal"`` /
+``"quadruped_3d"``).
 
 Every key has a type, a default, a unit and an allowed range; unknown keys,
 wrong types and out-of-range values raise :class:`~spacegaits_ocp.errors.InputError`
@@ -20,7 +21,7 @@ from pathlib import Path
 from spacegaits_ocp.bodies import get_body
 from spacegaits_ocp.errors import InputError
 
-MODELS = ("biped", "quadruped_sagittal", "quadruped_coronal")
+MODELS = ("biped", "quadruped_sagittal", "quadruped_coronal", "quadruped_3d")
 TRANSCRIPTIONS = ("collocation", "hzd")
 COSTS = ("J1", "J2", "J3")
 INF = math.inf
@@ -439,12 +440,13 @@ def schema_markdown(model: str = "biped") -> str:
 
 
 # --------------------------------------------------------------------------- quadruped files
-QUADRUPED_MODELS = ("quadruped_sagittal", "quadruped_coronal")
+QUADRUPED_MODELS = ("quadruped_sagittal", "quadruped_coronal", "quadruped_3d")
 QUADRUPED_COSTS = ("seed", "J1", "J2", "J3")
 #: Named phase sequences per quadruped model (the transcription's SEQUENCES / CORONAL_SEQUENCES).
 QUADRUPED_SEQUENCES = {
     "quadruped_sagittal": ("bound", "bound_double", "pronk"),
     "quadruped_coronal": ("pace", "pace_double", "pronk"),
+    "quadruped_3d": ("walk", "trot", "pace", "bound", "half_bound", "pronk", "transverse_gallop", "rotary_gallop"),
 }
 #: Named soils of ``environment.soil`` (``custom``: the ``[soil]`` table).
 SOIL_NAMES = ("rigid", "seed_demo", "custom")
@@ -452,6 +454,8 @@ SOIL_NAMES = ("rigid", "seed_demo", "custom")
 
 def _quadruped_schema(model: str) -> dict[str, dict[str, Key]]:
     """Problem-file keys of a quadruped model (seed 001 Table 3 and eq. 22-25 defaults)."""
+    if model == "quadruped_3d":
+        return _quadruped_3d_schema()
     coronal = model == "quadruped_coronal"
     return {
         "": {
@@ -591,6 +595,68 @@ def _quadruped_schema(model: str) -> dict[str, dict[str, Key]]:
     }
 
 
+#: The seed's body box (9 kg, 0.25 m wide, 0.10 m high): its roll inertia [kg m^2].
+_ROLL_INERTIA = 9.0 * (0.25**2 + 0.10**2) / 12.0
+#: One 3D leg: half a planar VLeg (mass [kg], inertia of a 0.15 m rod [kg m^2]).
+_LEG_MASS_3D = 0.31
+
+
+def _quadruped_3d_schema() -> dict[str, dict[str, Key]]:
+    """Problem-file keys of the 3D quadruped: the sagittal file's tables with one body of three
+    inertias, four legs (each half a planar VLeg: mass, inertia, stiffness, damping, torque), a
+    half body width and the 3D contact sequences."""
+    schema = {table: dict(keys) for table, keys in _quadruped_schema("quadruped_sagittal").items()}
+    schema[""]["model"] = Key(str, "quadruped_3d", doc="robot model", choices=MODELS)
+    schema[""]["cost"] = Key(str, "J1", doc=schema[""]["cost"].doc + "; in 3D J2 is degenerate (hip torques at "
+                             "zero joint speed cost nothing): use J1 or J3", choices=QUADRUPED_COSTS)
+    schema["robot"] = {
+        "body_mass": Key(float, 9.0, "kg", "body mass m (Table 3)", lo=0.0, lo_open=True),
+        "roll_inertia": Key(float, _ROLL_INERTIA, "kg m^2", "body roll inertia I_roll (chosen: 9 kg box "
+                            "0.25 m x 0.10 m, the coronal model's)", lo=0.0, lo_open=True),
+        "pitch_inertia": Key(float, 0.56, "kg m^2", "body pitch inertia I_pitch (Table 3)", lo=0.0, lo_open=True),
+        "yaw_inertia": Key(float, 0.56 + _ROLL_INERTIA, "kg m^2", "body yaw inertia I_yaw (chosen: I_roll + "
+                           "I_pitch)", lo=0.0, lo_open=True),
+        "leg_mass": Key(float, _LEG_MASS_3D, "kg", "mass of one leg m_l (half the VLeg's 0.62; 0 = massless legs)",
+                        lo=0.0),
+        "leg_inertia": Key(float, _LEG_MASS_3D * 0.15**2 / 12.0, "kg m^2", "one leg's inertia about its CoM, "
+                           "normal to it (chosen: 0.15 m rod)", lo=0.0),
+        "leg_com": Key(float, 0.075, "m", "hip to leg CoM l_l (chosen)", lo=0.0),
+        "damping": Key(float, 5.0, "N s/m", "one leg's viscous damping c (half the VLeg's 10)", lo=0.0),
+        "friction": Key(float, 0.8, "-", "Coulomb friction coefficient mu (friction pyramid |F_x|, |F_y| <= "
+                        "mu F_n)", lo=0.0, lo_open=True),
+        "half_width": Key(float, 0.125, "m", "CoM-to-hip distance across the body w (chosen: half a 0.25 m "
+                          "body width, the coronal model's v)", lo=0.0, lo_open=True),
+    }
+    design = schema["design"]
+    design["k"] = Key(float, 2100.0, "N/m", "one leg's k when fixed; initial guess when free (half the VLeg's "
+                      "4200 of seed 5.4.3)", lo=0.0, lo_open=True)
+    design["k_min"] = Key(float, 50.0, "N/m", "lower bound of one leg's k (half seed eq. 24)", lo=0.0, lo_open=True)
+    design["k_max"] = Key(float, 10000.0, "N/m", "upper bound of one leg's k (half seed eq. 24)", lo=0.0,
+                          lo_open=True)
+    for var in ("k", "l0", "d"):
+        design[f"{var}_mode"] = Key(str, "fixed", doc=design[f"{var}_mode"].doc, choices=("fixed", "free"))
+    design["l0"] = Key(float, 0.30, "m", "l0 when fixed; initial guess when free (seed 5.4.3)", lo=0.0, lo_open=True)
+    design["d"] = Key(float, 0.25, "m", "d when fixed; initial guess when free (Table 3)", lo=0.0, lo_open=True)
+    schema["environment"]["soil"] = Key(str, "rigid", doc=schema["environment"]["soil"].doc.replace(
+        "half the weight", "a quarter of the weight"), choices=SOIL_NAMES)
+    gait = schema["gait"]
+    gait["sequence"] = Key(list, "bound", doc="contact phases of one stride: a named sequence or a list of phases "
+                           "named by the feet in contact (flight, LH, LH_RF, ..., LH_LF_RH_RF: feet LH, LF, RH, RF "
+                           "in that order, joined by _)", choices=QUADRUPED_SEQUENCES["quadruped_3d"])
+    gait["symmetric"] = Key(bool, False, doc="equal durations of phase j and j + n/2: the second half stride is "
+                            "the first mirrored (left-right: trot, pace; fore-aft: bound)")
+    gait["guess"] = Key(str, "default", doc="first guess of the multistart: 'default' the SLIP-like guess; "
+                        "'sagittal' the optimum of the sagittal equivalent (each VLeg a pair of these legs: twice "
+                        "their mass, inertia, stiffness, damping and torque bound; pitch inertia I_pitch) on the "
+                        "same mesh, solved first and mapped onto the 3D robot (left-right symmetric); needs a "
+                        "sequence of pair phases flight, LH_RH, LF_RF, LH_LF_RH_RF (bound, pronk)",
+                        choices=("default", "sagittal"))
+    schema["actuators"]["torque_max"] = Key(float, 15.0, "N m", "bound on |tau| of each hip motor (two per "
+                                            "leg: fore-aft and sideways; half the VLeg's 30)", lo=0.0,
+                                            lo_open=True)
+    return schema
+
+
 QUADRUPED_SCHEMAS: dict[str, dict[str, dict[str, Key]]] = {m: _quadruped_schema(m) for m in QUADRUPED_MODELS}
 
 
@@ -615,7 +681,7 @@ def _check_quadruped(source: str, values: dict, model: str) -> None:
     _pair(source, values, "gait", "duration_min", "duration_max", strict=True)
     _pair(source, values, "gait", "apex_above_l0_min", "apex_above_l0_max")
     g = values["gait"]
-    if model == "quadruped_sagittal" and g["speed"] is not None and not g["speed_min"] <= g["speed"] <= g["speed_max"]:
+    if model != "quadruped_coronal" and g["speed"] is not None and not g["speed_min"] <= g["speed"] <= g["speed_max"]:
         raise InputError(source, "gait.speed", g["speed"],
                          f"within [gait.speed_min, gait.speed_max] = [{g['speed_min']:g}, {g['speed_max']:g}]"
                          " m/s, or \"free\"")

@@ -37,6 +37,10 @@ def _tolerance(text: str) -> float:
     return value
 
 
+#: Periods a result directory's stride is repeated for the classification.
+RESULT_PERIODS = 4
+
+
 def format_json(obj: dict) -> str:
     """One top-level key per line, each value compact (long per-stride lists stay readable)."""
     lines = [f"  {json.dumps(k)}: {json.dumps(v, separators=(', ', ': '))}" for k, v in obj.items()]
@@ -55,7 +59,9 @@ def register(subparsers) -> None:
             "also lead_hind, lead_fore, pair_lags and fore_hind_lag (asymmetrical gaits), ..."
         ),
     )
-    parser.add_argument("motion", metavar="MOTION.csv", help="the motion to classify")
+    parser.add_argument("motion", metavar="MOTION.csv", help="the motion to classify, or a quadruped result "
+                        "directory of spacegaits solve (its trajectory.csv holds one period: classified repeated "
+                        f"--periodic N times, default {RESULT_PERIODS}, the whole record steady)")
     parser.add_argument(
         "--tolerance", type=_tolerance, default=DEFAULT_TOLERANCE, metavar="TOL",
         help=f"steady-state tolerance on the CoM height extrema, m (default {DEFAULT_TOLERANCE})",
@@ -73,9 +79,12 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    record = read_motion_csv(args.motion)
+    stride = Path(args.motion).is_dir()
+    record = read_motion_csv(Path(args.motion) / "trajectory.csv" if stride else args.motion)
     t, contacts, y = record
-    if args.periodic:
+    if stride:  # one period of a solved stride: steady by construction (in 3D, y is not the height)
+        t, contacts, y = tile_periodic(t, contacts, None, args.periodic or RESULT_PERIODS)
+    elif args.periodic:
         t, contacts, y = tile_periodic(t, contacts, y, args.periodic)
     result = classify(t, contacts, y, tolerance=args.tolerance, source=record.source)
     out = result.to_dict()

@@ -100,19 +100,20 @@ def plot_leg_forces(table: dict, layout, path: Path) -> Path:
     return save_figure(fig, path)
 
 
-def plot_footfall(table: dict, layout, hildebrand: dict, path: Path, strides: int = 2) -> Path:
-    """Contact bars of each leg over ``strides`` strides (Hildebrand's footfall diagram)."""
+def plot_footfall(table: dict, legs, hildebrand: dict, path: Path, strides: int = 2, colours=LEG_COLOURS) -> Path:
+    """Contact bars of each leg (``legs``: their names, one ``contact_<leg>`` column each) over
+    ``strides`` strides (Hildebrand's footfall diagram), one colour of ``colours`` per leg."""
     t = table["t"]
     T = t[-1] - t[0]
-    fig, axes = new_figure(1, 1, width=7.0, height=2.2)
+    fig, axes = new_figure(1, 1, width=7.0, height=1.2 + 0.5 * len(legs))
     ax = axes[0, 0]
-    for i, (leg, col) in enumerate(zip(layout.legs, LEG_COLOURS)):
+    for i, (leg, col) in enumerate(zip(legs, colours)):
         c = table[f"contact_{leg}"] > 0.5
         edges = np.flatnonzero(np.diff(np.r_[0, c.astype(int), 0]))
         for s in range(strides):
             for a, b in zip(edges[::2], edges[1::2]):
                 ax.broken_barh([(t[a] + s * T, t[min(b, len(t) - 1)] - t[a])], (i - 0.35, 0.7), color=col)
-    ax.set_yticks(range(len(layout.legs)), layout.legs)
+    ax.set_yticks(range(len(legs)), legs)
     ax.set_xlim(t[0], t[0] + strides * T)
     ax.set_xlabel("t [s]")
     duty = hildebrand.get("duty_factor", {})
@@ -140,6 +141,6 @@ def write_quadruped_plots(table: dict, summary: dict, layout, out_dir: Path,
         "stride_snapshots.png": lambda path: plot_snapshots(table, layout, path),
         "com_and_body_angle.png": lambda path: plot_com_and_angle(table, layout, path),
         "leg_forces.png": lambda path: plot_leg_forces(table, layout, path),
-        "footfall.png": lambda path: plot_footfall(table, layout, summary["hildebrand"], path),
+        "footfall.png": lambda path: plot_footfall(table, layout.legs, summary["hildebrand"], path),
     }
     return [writers[name](out_dir / name) for name in QUADRUPED_PLOT_FILES if name in names]

@@ -5,7 +5,10 @@ By default a result directory keeps two figures (:data:`DEFAULT_PLOTS`):
 ``stride_snapshots.png`` (the stride at a glance: body and legs at evenly spaced instants) and
 ``footfall.png`` (the contact pattern over two strides with the Hildebrand duty factors and
 phase relationship, i.e. which gait it is).  ``plots="all"`` adds ``com_and_body_angle.png``
-and ``leg_forces.png`` (:mod:`spacegaits_ocp.plots.quadruped`).
+and ``leg_forces.png`` (:mod:`spacegaits_ocp.plots.quadruped`).  A 3D stride
+(``model = "quadruped_3d"``) has two figures (:data:`PLOTS_3D`, :mod:`spacegaits_ocp.plots.quadruped_3d`):
+``stride_perspective.png`` (a perspective stick figure: body box, four legs, feet, ground) and
+the four feet's ``footfall.png``.
 
 The file ``solution.json`` (format ``spacegaits-quadruped-solution/1``)
 -------------------------------------------------------------------------
@@ -14,12 +17,13 @@ mesh point k).  Keys:
 
 ``format``          "spacegaits-quadruped-solution/1"
 ``problem``         problem name; ``problem_file`` its path (or null)
-``model``           "quadruped_sagittal" or "quadruped_coronal"
+``model``           "quadruped_sagittal", "quadruped_coronal" or "quadruped_3d"
 ``success``         the solve's verdict (IPOPT and every check)
 ``costs``           {seed, J1, J2, J3} of the stride (absent in files written before
                     ``--guess``)
 ``parameters``      {name: value} of the model's parameter vector (the
-                    ``SagittalParameters`` / ``CoronalParameters`` fields, SI
+                    ``SagittalParameters`` / ``CoronalParameters`` /
+                    ``Quadruped3DParameters`` fields, SI
                     units; ``k`` and ``c`` are the values the dynamics used, i.e.
                     the series leg-soil equivalents when a soil is given; the
                     foot entries are those of phase 0)
@@ -27,7 +31,8 @@ mesh point k).  Keys:
 ``design``          {"k" [N/m], "l0" [m], "d" [m]} (d is v in the coronal plane;
                     "k_leg" [N/m] the leg's own spring before any soil series)
 ``sequence``        phase names of one stride, e.g. ["rear_stance", "flight",
-                    "front_stance", "flight"]; the stride is cyclic
+                    "front_stance", "flight"] (3D: ["LH_RH", "flight", "LF_RF",
+                    "flight"]); the stride is cyclic
 ``durations``       [s] per phase; ``stride_time`` [s], ``stride_length`` [m]
                     (advance of the shift coordinate x over a stride; 0 in the
                     coronal plane), ``speed`` [m/s] (forward speed; coronal: the
@@ -37,7 +42,8 @@ mesh point k).  Keys:
 ``phases``          one object per phase of the stride, in order:
                     ``name``, ``t_start`` [s] (in the stride), ``duration`` [s],
                     ``state_names`` (nx), ``input_names`` (nu = 2: hip torques
-                    [N m]), ``stance_legs``, ``airborne_legs``,
+                    [N m]; 3D: nu = 8, a fore-aft and a sideways torque per leg),
+                    ``stance_legs``, ``airborne_legs``,
                     ``mesh_times`` (N+1) and ``collocation_times`` (N d) [s,
                     phase-local], ``X`` (nx x N+1) states at the mesh points,
                     ``Xc`` (nx x N d) at the collocation points, ``U`` (nu x N)
@@ -47,8 +53,9 @@ mesh point k).  Keys:
                     and ``event_legs`` of the transition that ends the phase
 ``touchdown_angles`` {leg: absolute leg angle [rad] at its touchdown} (angle
                     from the downward slope normal, foot ahead positive; the
-                    value just before the touchdown transition)
-``liftoff_angles``   {leg: leg angle [rad] at lift-off}
+                    value just before the touchdown transition; 3D: [gamma,
+                    delta], the fore-aft and sideways angles)
+``liftoff_angles``   {leg: leg angle [rad] at lift-off (3D: [gamma, delta])}
 ``initial_state``   {"phase": name of phase 0, "x": its state at t = 0}
 
 :func:`load_result` returns these as a :class:`QuadrupedResultRecord`; :func:`read_solution`
@@ -67,8 +74,9 @@ import numpy as np
 
 from spacegaits_ocp.analysis.hildebrand import classify, tile_periodic
 from spacegaits_ocp.errors import InputError
-from spacegaits_ocp.models.quadruped_coronal import CoronalParameters, coronal_model
-from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
+from spacegaits_ocp.models.quadruped_3d import Quadruped3DParameters
+from spacegaits_ocp.models.quadruped_coronal import CoronalParameters
+from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters
 from spacegaits_ocp.records.common import (
     SCHEMA_VERSION,
     json_safe,
@@ -80,7 +88,7 @@ from spacegaits_ocp.records.common import (
     write_json,
     write_search_plot,
 )
-from spacegaits_ocp.solve.backends.quadruped import quadruped_setup
+from spacegaits_ocp.solve.backends.quadruped import MODEL_BUILDERS, model_of, quadruped_setup
 from spacegaits_ocp.solve.result import SolveResult
 
 SOLUTION_FORMAT = "spacegaits-quadruped-solution/1"
@@ -88,6 +96,11 @@ SOLUTION_FORMAT = "spacegaits-quadruped-solution/1"
 DEFAULT_PLOTS = ("stride_snapshots.png", "footfall.png")
 #: Every figure of a quadruped result (``plots="all"``), in the order they are written.
 ALL_PLOTS = ("stride_snapshots.png", "com_and_body_angle.png", "leg_forces.png", "footfall.png")
+#: The figures of a 3D stride (default and all).
+PLOTS_3D = ("stride_perspective.png", "footfall.png")
+#: The parameter class of each model.
+PARAMETER_CLASSES = {"quadruped_sagittal": SagittalParameters, "quadruped_coronal": CoronalParameters,
+                     "quadruped_3d": Quadruped3DParameters}
 
 
 @dataclass
@@ -152,7 +165,7 @@ class QuadrupedResultRecord:
     problem : str
     problem_file : str or None
     model : str
-        ``"quadruped_sagittal"`` or ``"quadruped_coronal"``.
+        ``"quadruped_sagittal"``, ``"quadruped_coronal"`` or ``"quadruped_3d"``.
     success : bool
     parameters : dict
         {name: value} of the parameter vector, SI units (k, c as used by the dynamics).
@@ -172,7 +185,7 @@ class QuadrupedResultRecord:
         ``name``, ``degree`` of the collocation.
     phases : list of PhaseRecord
     touchdown_angles, liftoff_angles : dict
-        {leg: angle [rad]}.
+        {leg: angle [rad]} (3D: {leg: (2,) gamma, delta [rad]}).
     initial_state : dict
         ``phase`` (name) and ``x`` (numpy.ndarray) at t = 0.
     path : pathlib.Path
@@ -204,13 +217,13 @@ class QuadrupedResultRecord:
         return np.array([self.parameters[n] for n in self.parameter_names], float)
 
     def model_parameters(self):
-        """The parameters as a ``SagittalParameters`` / ``CoronalParameters``."""
-        cls = SagittalParameters if self.model == "quadruped_sagittal" else CoronalParameters
-        return cls.from_vector(self.parameter_vector())
+        """The parameters as a ``SagittalParameters`` / ``CoronalParameters`` / ``Quadruped3DParameters``."""
+        return PARAMETER_CLASSES[self.model].from_vector(self.parameter_vector())
 
     def virtual_leg_model(self):
-        """The model's phases and transitions (:class:`~spacegaits_ocp.models.virtual_leg.VirtualLegModel`)."""
-        return sagittal_model() if self.model == "quadruped_sagittal" else coronal_model()
+        """The model's phases and transitions (:class:`~spacegaits_ocp.models.virtual_leg.VirtualLegModel`
+        or :class:`~spacegaits_ocp.models.quadruped_3d.Quadruped3DModel`)."""
+        return MODEL_BUILDERS[self.model]()
 
 
 def load_result(result_dir) -> QuadrupedResultRecord:
@@ -247,6 +260,11 @@ def load_result(result_dir) -> QuadrupedResultRecord:
     return record_from_dict(data, file)
 
 
+def _angle(value):
+    """A stored leg angle: a float (planar) or a (2,) array (3D: gamma, delta) [rad]."""
+    return float(value) if np.ndim(value) == 0 else np.array(value, float)
+
+
 def record_from_dict(data: dict, file: Path) -> QuadrupedResultRecord:
     """A :class:`QuadrupedResultRecord` from a solution.json's content (``file``: where it was read)."""
     phases = []
@@ -268,8 +286,8 @@ def record_from_dict(data: dict, file: Path) -> QuadrupedResultRecord:
         stride_time=float(data["stride_time"]), stride_length=float(data["stride_length"]),
         speed=float(data["speed"]), apex_height=None if data.get("apex_height") is None else float(data["apex_height"]),
         scheme=dict(data["scheme"]), phases=phases,
-        touchdown_angles={k: float(v) for k, v in data["touchdown_angles"].items()},
-        liftoff_angles={k: float(v) for k, v in data["liftoff_angles"].items()},
+        touchdown_angles={k: _angle(v) for k, v in data["touchdown_angles"].items()},
+        liftoff_angles={k: _angle(v) for k, v in data["liftoff_angles"].items()},
         initial_state=init, path=file.parent)
 
 
@@ -388,8 +406,7 @@ def read_solution(result_dir, problem, source: str = "read_solution()", key: str
 def _problem_sequence(problem) -> list[str]:
     """The validated contact sequence of a quadruped problem (phase names)."""
     settings = quadruped_setup(problem).settings
-    model = coronal_model() if problem.model == "quadruped_coronal" else sagittal_model()
-    return list(settings.sequence(model, str(problem.path or "<problem>"), key="gait.sequence"))
+    return list(settings.sequence(model_of(problem), str(problem.path or "<problem>"), key="gait.sequence"))
 
 
 def write_trajectory(table: dict, columns, path: Path) -> None:
@@ -409,19 +426,20 @@ def hildebrand_of_stride(ocp, res, strides: int = 4, samples: int = 4000) -> dic
     from the phase containing the sample, tiled ``strides`` times
     (:func:`~spacegaits_ocp.analysis.hildebrand.tile_periodic`) and classified.  The
     sagittal legs are Hildebrand's ``hind`` (rear) and ``fore`` (front) feet, the coronal
-    ones ``left`` and ``right``.
+    ones ``left`` and ``right``, the 3D ones LH, LF, RH, RF.
     """
     T = float(np.sum(res.durations))
     t = np.linspace(0.0, T, samples + 1)
     ends = np.cumsum(res.durations)
     j = np.minimum(np.searchsorted(ends, t, side="right"), len(ends) - 1)
-    feet = ("left", "right") if ocp.coronal else ("hind", "fore")
+    legs = tuple(ocp.model.legs)
+    feet = legs if ocp.three_d else ("left", "right") if ocp.coronal else ("hind", "fore")
     contacts = {}
-    for foot, leg in zip(feet, ocp.layout.legs):
+    for foot, leg in zip(feet, legs):
         contacts[foot] = np.array([1 if leg in ocp.phases[i].stance_legs else 0 for i in j])
     rec = tile_periodic(t, contacts, None, repeats=strides)
     out = classify(rec.t, rec.contacts).summary()
-    out["legs"] = dict(zip(feet, ocp.layout.legs))
+    out["legs"] = dict(zip(feet, legs))
     out["sampling"] = f"{samples} samples per stride, {strides} strides tiled"
     return out
 
@@ -437,8 +455,8 @@ def solution_dict(prob, ocp, res, success: bool) -> dict:
         xe = v.X[:, -1]
         out = ph.outputs(x=xe, xdot=np.zeros(ph.nx), u=v.U[:, -1], p=v.p)
         for leg in tr.legs:
-            angle = float(out[f"leg_angle_{leg}"])
-            (touchdown if tr.event == "touchdown" else liftoff)[leg] = angle
+            angle = np.array(out[f"leg_angle_{leg}"]).ravel()
+            (touchdown if tr.event == "touchdown" else liftoff)[leg] = float(angle[0]) if angle.size == 1 else angle
         phases.append({
             "name": ph.name, "t_start": v.t_start, "duration": v.duration,
             "state_names": list(ph.state_names), "input_names": list(ph.input_names),
@@ -483,7 +501,10 @@ def summary_dict(rep: SolveResult, hildebrand: dict) -> dict:
     design = {"k": res.k, "l0": res.l0, "d": res.d,
               "modes": {v: prob["design"][f"{v}_mode"] for v in ("k", "l0", "d")},
               "k_effective": float(p0[names.index("k")]), "c_effective": float(p0[names.index("c")]),
-              "relative_stiffness_r": res.k * res.l0 / (ocp.params.total_mass * ocp.value("gravity"))}
+              "relative_stiffness_r": (0.5 * len(ocp.model.legs) * res.k) * res.l0
+              / (ocp.params.total_mass * ocp.value("gravity"))}
+    if ocp.three_d:  # r of the planar VLeg (a pair of legs, 2 k); the body's half width w [m]
+        design["half_width"] = float(p0[names.index(ocp.role("half_width"))])
     solver = {**sol.solver.to_dict(), "seed": prob["solver"]["seed"], "max_constraint_violation": res.max_violation}
     return json_safe({
         **summary_head(prob, rep.success, rep.reason),
@@ -528,11 +549,11 @@ def write_results(rep: SolveResult, out: Path, plots: bool | str = True) -> dict
     """summary.json, trajectory.csv, solution.json and the plots of a quadruped solve (``plots``:
     :data:`~spacegaits_ocp.records.common.PLOTS`; the default figures are :data:`DEFAULT_PLOTS`);
     returns the summary."""
-    names = plot_names(plots, DEFAULT_PLOTS, ALL_PLOTS)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     sol = rep.solution
     ocp, res = sol.ocp, sol.result
+    names = plot_names(plots, PLOTS_3D, PLOTS_3D) if ocp.three_d else plot_names(plots, DEFAULT_PLOTS, ALL_PLOTS)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
     table = sol.sample()
     columns = sol.columns()
     write_trajectory(table, columns, out / "trajectory.csv")
@@ -541,8 +562,13 @@ def write_results(rep: SolveResult, out: Path, plots: bool | str = True) -> dict
     summary["trajectory_columns"] = [{"name": n, "unit": u, "meaning": m} for n, u, m in columns]
     write_json(out / "solution.json", solution_dict(rep.problem, ocp, res, rep.success), indent=None)
     files = ["summary.json", "trajectory.csv", "solution.json"]
-    if names:
+    if names and ocp.three_d:
         # matplotlib is imported only when plots are written
+        from spacegaits_ocp.plots.quadruped_3d import write_quadruped_3d_plots
+
+        files += [p.name for p in write_quadruped_3d_plots(table, summary, out, names)]
+        files += write_search_plot(rep, out)
+    elif names:
         from spacegaits_ocp.plots.quadruped import write_quadruped_plots
 
         files += [p.name for p in write_quadruped_plots(table, summary, ocp.layout, out, names)]

@@ -1,5 +1,5 @@
-"""Back end of the quadruped's virtual-leg models (``model = "quadruped_sagittal"`` /
-``"quadruped_coronal"``, ``transcription.method = "collocation"``).
+"""Back end of the quadruped models (``model = "quadruped_sagittal"`` / ``"quadruped_coronal"``
+(virtual legs) / ``"quadruped_3d"``, ``transcription.method = "collocation"``).
 
 :func:`quadruped_setup` turns a problem file into the transcription's settings and model
 parameters; the NLP is :class:`~spacegaits_ocp.transcription.quadruped.nlp.QuadrupedGaitOCP`
@@ -17,22 +17,35 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 from spacegaits_ocp.bodies import get_body
 from spacegaits_ocp.errors import InputError
 from spacegaits_ocp.models.contact import Soil, linearise_ground
+from spacegaits_ocp.models.quadruped_3d import Quadruped3DParameters, quadruped_3d_model
 from spacegaits_ocp.models.quadruped_coronal import CoronalParameters, coronal_model
 from spacegaits_ocp.models.quadruped_sagittal import SagittalParameters, sagittal_model
 from spacegaits_ocp.solve.backends.base import Backend
 from spacegaits_ocp.solve.checks.quadruped import check_stride, phase_rhs
 from spacegaits_ocp.transcription.mesh import refine
 from spacegaits_ocp.transcription.quadruped.nlp import QuadrupedGaitOCP
-from spacegaits_ocp.transcription.quadruped.settings import QuadrupedGaitSettings
+from spacegaits_ocp.transcription.quadruped.sagittal_start import sagittal_sequence, start_from_sagittal
+from spacegaits_ocp.transcription.quadruped.settings import QuadrupedGaitSettings, mirrored_halves
 
 #: Named soils of ``environment.soil`` (``custom`` reads the ``[soil]`` table).  ``seed_demo``:
 #: the seed's impact demonstration (Fig. 9: K = 30000, B = 1.5 * 0.5 * K, Hertzian n = 3/2).
 NAMED_SOILS = {"seed_demo": {"K": 30000.0, "B": 0.75 * 30000.0, "n": 1.5}}
+#: The model of each quadruped problem-file model (phases built on first use).
+MODEL_BUILDERS = {"quadruped_sagittal": sagittal_model, "quadruped_coronal": coronal_model,
+                  "quadruped_3d": quadruped_3d_model}
+#: The transcription's name of each problem-file model (``QuadrupedGaitSettings.model``).
+SETTINGS_MODELS = {"quadruped_sagittal": "sagittal", "quadruped_coronal": "coronal", "quadruped_3d": "3d"}
+
+
+def model_of(prob):
+    """The phases and transitions of a quadruped problem's model."""
+    return MODEL_BUILDERS[prob.model]()
 
 
 @dataclass
@@ -42,11 +55,12 @@ class QuadrupedSetup:
     Attributes
     ----------
     settings : QuadrupedGaitSettings
-    params : SagittalParameters or CoronalParameters
+    params : SagittalParameters, CoronalParameters or Quadruped3DParameters
         Constants (k, l0, d as fixed or as the file's values).
     soil : dict or None
         ``K``, ``B``, ``n`` of the soil and its linearisation ``k_ground`` [N/m],
-        ``c_ground`` [N s/m], ``depth`` [m] under half the weight; None on rigid ground.
+        ``c_ground`` [N s/m], ``depth`` [m] under one leg's share of the weight (half in the
+        planes, a quarter in 3D); None on rigid ground.
     """
 
     settings: object
@@ -65,7 +79,11 @@ def quadruped_setup(prob) -> QuadrupedSetup:
     common = dict(m=rb["body_mass"], m_l=rb["leg_mass"], l_l=rb["leg_com"], k=ds["k"], c=rb["damping"],
                   g=g, mu=rb["friction"])
     try:
-        if coronal:
+        if prob.model == "quadruped_3d":
+            params = Quadruped3DParameters(I_roll=rb["roll_inertia"], I_pitch=rb["pitch_inertia"],
+                                           I_yaw=rb["yaw_inertia"], I_l=rb["leg_inertia"], l0=ds["l0"], d=ds["d"],
+                                           w=rb["half_width"], phi=math.radians(env["slope"]), **common)
+        elif coronal:
             params = CoronalParameters(I_x=rb["body_inertia"], I_lx=rb["leg_inertia"], l0_left=ds["l0"],
                                        l0_right=ds["l0"], v=ds["d"], omega=math.radians(env["slope"]), **common)
         else:
@@ -73,23 +91,22 @@ def quadruped_setup(prob) -> QuadrupedSetup:
                                         l0_front=ds["l0"], d=ds["d"], phi=math.radians(env["slope"]), **common)
     except InputError as err:
         raise InputError(source, err.key, err.value, err.allowed) from None
+    model = model_of(prob)
     soil = None
     if env["soil"] != "rigid":
         data = NAMED_SOILS[env["soil"]] if env["soil"] in NAMED_SOILS else dict(prob["soil"])
         ground = Soil(K=data["K"], B=data["B"], n=data["n"])
-        lin = linearise_ground(ground, 0.5 * params.total_mass * g)
+        lin = linearise_ground(ground, params.total_mass * g / len(model.legs))
         soil = dict(name=env["soil"], K=ground.K, B=ground.B, n=ground.n, k_ground=lin.k, c_ground=lin.c,
                     depth=lin.depth)
     intervals = tr["intervals"]
     if tr["flight_intervals"] is not None:
-        phase_names = ("flight", "left_stance", "double_stance", "right_stance") if coronal else (
-            "flight", "rear_stance", "double_stance", "front_stance")
-        intervals = {n: (tr["flight_intervals"] if n == "flight" else tr["intervals"]) for n in phase_names}
+        intervals = {n: (tr["flight_intervals"] if n == "flight" else tr["intervals"]) for n in model.phase_names}
     modes = {v: ds[f"{v}_mode"] for v in ("k", "l0", "d")}
     all_fixed = all(m == "fixed" for m in modes.values())
     settings = QuadrupedGaitSettings(
         phases=gt["sequence"] if isinstance(gt["sequence"], str) else tuple(gt["sequence"]),
-        model="coronal" if coronal else "sagittal",
+        model=SETTINGS_MODELS[prob.model],
         body=body.name, gravity=env["gravity"], slope=None,
         ground_compliance=None if soil is None else (soil["k_ground"], soil["c_ground"]),
         fixed_design=tuple(v for v, m in modes.items() if m == "fixed"),
@@ -109,14 +126,11 @@ def quadruped_setup(prob) -> QuadrupedSetup:
         # solver.compile ("auto" / "never") as for the biped, once the quadruped schema has the key
         compile=sv["compile"],
     )
-    seq = settings.sequence(coronal_model() if coronal else sagittal_model(), source, key="gait.sequence")
+    seq = settings.sequence(model, source, key="gait.sequence")
     if gt["symmetric"]:
-        a, b = ("left_stance", "right_stance") if coronal else ("rear_stance", "front_stance")
-        swap = {a: b, b: a}
-        n = len(seq)
-        if n % 2 or any(swap.get(seq[j], seq[j]) != seq[j + n // 2] for j in range(n // 2)):
-            raise InputError(source, "gait.symmetric", True, "false, or a gait.sequence whose second half is "
-                             f"its first with the legs swapped (not {seq})")
+        mirrored_halves(model, seq, source, key="gait.symmetric")
+    if gt.get("guess") == "sagittal":  # a 3D file's key
+        sagittal_sequence(seq, source, key="gait.sequence")
     return QuadrupedSetup(settings=settings, params=params, soil=soil)
 
 
@@ -161,7 +175,7 @@ class QuadrupedSolution:
 
     def columns(self) -> list[tuple[str, str, str]]:
         """(name, unit, meaning) of the columns of :meth:`sample` (and trajectory.csv)."""
-        return trajectory_columns(self.ocp)
+        return trajectory_columns(self.ocp.model)
 
     def sample(self, t=None) -> dict[str, np.ndarray]:
         """The trajectory table: at every mesh and collocation point of every phase (t None) or
@@ -175,52 +189,125 @@ class QuadrupedSolution:
 
 
 # ------------------------------------------------------------------ trajectory table
-def trajectory_columns(ocp) -> list[tuple[str, str, str]]:
-    """(name, unit, meaning) of the columns of ``trajectory.csv`` for the OCP's model."""
-    lay = ocp.layout
-    h, v, a, g = lay.horizontal, lay.vertical, lay.angle, lay.leg_angle
-    ang = "roll" if ocp.coronal else "pitch"
-    cols = [
-        ("t", "s", "time in the stride"),
-        ("phase", "-", "contact phase (" + ", ".join(lay.phases) + ")"),
-        (h, "m", "body CoM along the ground line" + (" (lateral)" if ocp.coronal else "")),
-        (v, "m", "body CoM normal to the ground line"),
-        (a, "rad", f"body {ang}, counter-clockwise positive"),
-        (f"{h}_dot", "m/s", f"rate of {h}"), (f"{v}_dot", "m/s", f"rate of {v}"),
-        (f"{a}_dot", "rad/s", f"rate of {a}"),
-    ]
-    for leg in lay.legs:
+@dataclass(frozen=True)
+class TableLayout:
+    """Names of the trajectory table's coordinates (planar: the model's ``PlaneLayout``; 3D: x, y,
+    z, roll, pitch, yaw).
+
+    Attributes
+    ----------
+    body : tuple of str
+        Body coordinates, in state order (their rates are ``<name>_dot``).
+    axes : tuple of str
+        Names of the components of positions and forces (planar: along and normal to the ground
+        line; 3D: x, y, z).
+    leg_angles : tuple of str
+        Prefixes of a leg's angle components (planar ``gamma`` or ``delta``; 3D ``gamma``
+        (fore-aft) and ``delta`` (sideways)).
+    legs : tuple of str
+    inputs : dict
+        {leg: names of its hip torques} (planar ``tau_<leg>``; 3D ``tau_<leg>_fa``, ``tau_<leg>_side``).
+    axis_meanings : tuple of str
+        What each of ``axes`` is, for the column descriptions.
+    hip_power : str
+        The hip power's formula, for the column descriptions.
+    """
+
+    body: tuple[str, ...]
+    axes: tuple[str, ...]
+    leg_angles: tuple[str, ...]
+    legs: tuple[str, ...]
+    inputs: dict
+    axis_meanings: tuple[str, ...]
+    hip_power: str
+
+
+def table_layout(model) -> TableLayout:
+    """The :class:`TableLayout` of a quadruped model (``ocp.model``)."""
+    first = model.phase(model.phase_names[0])
+    names = first.input_names
+    inputs = {leg: tuple(n for n, owner in zip(names, model.input_legs()) if owner == leg) for leg in model.legs}
+    lay = getattr(model, "layout", None)
+    if lay is None:  # 3D
+        return TableLayout(body=tuple(first.state_names[:model.body_coordinates]), axes=("x", "y", "z"),
+                           leg_angles=("gamma", "delta"), legs=tuple(model.legs), inputs=inputs,
+                           axis_meanings=("along the ground, forward", "across, to the left", "normal"),
+                           hip_power="tau_fa dalpha/dt + tau_side dbeta/dt (hip joint angles alpha, beta)")
+    return TableLayout(body=(lay.horizontal, lay.vertical, lay.angle), axes=(lay.horizontal, lay.vertical),
+                       leg_angles=(lay.leg_angle,), legs=tuple(lay.legs), inputs=inputs,
+                       axis_meanings=("along the ground", "normal"),
+                       hip_power=f"tau (d{lay.leg_angle}/dt - d{lay.angle}/dt)")
+
+
+def _body_meanings(model) -> list[str]:
+    lay = getattr(model, "layout", None)
+    if lay is None:
+        return ["body CoM along the ground line, forward", "body CoM across, to the robot's left",
+                "body CoM normal to the ground", "body roll, left side up positive",
+                "body pitch, nose up positive", "body yaw, nose to the left positive"]
+    coronal = lay.model == "coronal"
+    return [f"body CoM along the ground line{' (lateral)' if coronal else ''}", "body CoM normal to the ground line",
+            f"body {'roll' if coronal else 'pitch'}, counter-clockwise positive"]
+
+
+def trajectory_columns(model) -> list[tuple[str, str, str]]:
+    """(name, unit, meaning) of the columns of ``trajectory.csv`` for a quadruped model
+    (``ocp.model``: sagittal, coronal or 3D)."""
+    tl = table_layout(model)
+    unit = {n: ("rad" if model.coordinate_role(n) == "angle" else "m") for n in tl.body}
+    cols = [("t", "s", "time in the stride"),
+            ("phase", "-", "contact phase (" + ", ".join(model.phase_names) + ")")]
+    cols += [(n, unit[n], m) for n, m in zip(tl.body, _body_meanings(model))]
+    cols += [(f"{n}_dot", unit[n] + "/s", f"rate of {n}") for n in tl.body]
+    first = tl.axes[0]
+    for leg in tl.legs:
+        for g in tl.leg_angles:
+            kind = {"gamma": "fore-aft ", "delta": "sideways "}[g] if len(tl.leg_angles) > 1 else ""
+            cols += [(f"{g}_{leg}", "rad", (f"{leg} leg {kind}angle from the downward normal (state in flight, "
+                      "from the geometry in stance)")),
+                     (f"{g}_{leg}_dot", "rad/s", f"rate of {g}_{leg}")]
         cols += [
-            (f"{g}_{leg}", "rad", (f"{leg} leg angle from the downward normal (state in flight, from the "
-             "geometry in stance)")),
-            (f"{g}_{leg}_dot", "rad/s", f"rate of {g}_{leg}"),
             (f"contact_{leg}", "-", f"1 when the {leg} foot is on the ground"),
             (f"leg_length_{leg}", "m", f"{leg} leg length (l0 in flight)"),
             (f"leg_length_rate_{leg}", "m/s", f"rate of leg_length_{leg}"),
-            (f"tau_{leg}", "N m", f"{leg} hip torque on the leg"),
-            (f"leg_force_{leg}", "N", f"{leg} axial leg force k (l0 - l) - c ldot (0 in flight)"),
-            (f"grf_{leg}_{h}", "N", f"ground reaction force on the {leg} foot, along the ground"),
-            (f"grf_{leg}_{v}", "N", f"ground reaction force on the {leg} foot, normal"),
-            (f"foot_{leg}_{h}", "m", f"{leg} foot position"), (f"foot_{leg}_{v}", "m", ""),
-            (f"hip_{leg}_{h}", "m", f"{leg} hip position"), (f"hip_{leg}_{v}", "m", ""),
-            (f"hip_power_{leg}", "W", f"{leg} hip power tau (d{g}/dt - d{a}/dt)"),
         ]
-    cols += [("com_" + h, "m", "system CoM (body and legs)"), ("com_" + v, "m", "")]
+        several = len(tl.inputs[leg]) > 1
+        cols += [(n, "N m", f"{leg} hip torque on the leg" + (f" ({n.rsplit('_', 1)[1]})" if several else ""))
+                 for n in tl.inputs[leg]]
+        cols += [(f"leg_force_{leg}", "N", f"{leg} axial leg force k (l0 - l) - c ldot (0 in flight)")]
+        cols += [(f"grf_{leg}_{a}", "N", f"ground reaction force on the {leg} foot, {m}")
+                 for a, m in zip(tl.axes, tl.axis_meanings)]
+        cols += [(f"foot_{leg}_{a}", "m", f"{leg} foot position" if a == first else "") for a in tl.axes]
+        cols += [(f"hip_{leg}_{a}", "m", f"{leg} hip position" if a == first else "") for a in tl.axes]
+        cols += [(f"hip_power_{leg}", "W", f"{leg} hip power {tl.hip_power}")]
+    cols += [(f"com_{a}", "m", "system CoM (body and legs)" if a == first else "") for a in tl.axes]
     return cols
+
+
+def _leg_angle_rates(ph) -> ca.Function:
+    """``rates(x, xdot, u, p)``: each leg's angle rates, the model's ``leg_angle_rate_<leg>`` output
+    or (where the model has none) the time derivative of ``leg_angle_<leg>`` along xdot."""
+    x, xdot = ca.SX.sym("x", ph.nx), ca.SX.sym("xdot", ph.nx)
+    u, p = ca.SX.sym("u", ph.nu), ca.SX.sym("p", ph.np)
+    out = ph.outputs(x=x, xdot=xdot, u=u, p=p)
+    legs = list(ph.stance_legs) + list(ph.airborne_legs)
+    rates = [out[f"leg_angle_rate_{leg}"] if f"leg_angle_rate_{leg}" in ph.outputs.name_out()
+             else ca.jtimes(out[f"leg_angle_{leg}"], x, xdot) for leg in legs]
+    return ca.Function(f"{ph.name}_leg_angle_rates", [x, xdot, u, p], rates, ["x", "xdot", "u", "p"],
+                       [f"rate_{leg}" for leg in legs])
 
 
 def trajectory_table(ocp, res, t=None) -> dict[str, np.ndarray]:
     """:meth:`QuadrupedSolution.sample` of the stride ``res`` of ``ocp``."""
-    lay = ocp.layout
-    h, v, a, g = lay.horizontal, lay.vertical, lay.angle, lay.leg_angle
-    names = [c for c, _, _ in trajectory_columns(ocp)]
+    tl = table_layout(ocp.model)
+    names = [c for c, _, _ in trajectory_columns(ocp.model)]
     rows: dict[str, list] = {n: [] for n in names}
     massless = ocp.massless_legs
     ends = np.cumsum([val.duration for val in res.phases])
     where = None if t is None else np.minimum(np.searchsorted(ends, np.asarray(t, float), side="right"),
                                               len(ends) - 1)
     for j, (ph, val) in enumerate(zip(ocp.phases, res.phases)):
-        rhs = phase_rhs(ph, massless)
+        rhs = phase_rhs(ph, massless, ocp.model.body_coordinates)
         if t is None:
             t_loc = np.r_[val.mesh_times, val.collocation_times]
             X = np.hstack([val.X, val.Xc])
@@ -239,31 +326,32 @@ def trajectory_table(ocp, res, t=None) -> dict[str, np.ndarray]:
         n = t_loc.size
         P = np.tile(val.p[:, None], n)
         xdot = np.array(rhs.map(n)(X, U, P))
-        out = ph.outputs.map(n)(x=X, xdot=xdot, u=U, p=P)
-        out = {key: np.array(o) for key, o in out.items()}
+        out = {key: np.array(o) for key, o in ph.outputs.map(n)(x=X, xdot=xdot, u=U, p=P).items()}
+        rates = {key: np.array(o) for key, o in _leg_angle_rates(ph).map(n)(x=X, xdot=xdot, u=U, p=P).items()}
         rows["t"] += list(val.t_start + t_loc)
         rows["phase"] += [ph.name] * n
         sn = list(ph.state_names)
-        for c in (h, v, a):
+        for c in tl.body:
             rows[c] += list(X[sn.index(c)])
             rows[f"{c}_dot"] += list(X[sn.index(f"{c}_dot")])
-        for j, leg in enumerate(lay.legs):
-            rows[f"{g}_{leg}"] += list(out[f"leg_angle_{leg}"].ravel())
-            rows[f"{g}_{leg}_dot"] += list(out[f"leg_angle_rate_{leg}"].ravel())
+        inputs = list(ph.input_names)
+        for leg in tl.legs:
+            for i, g in enumerate(tl.leg_angles):
+                rows[f"{g}_{leg}"] += list(out[f"leg_angle_{leg}"][i])
+                rows[f"{g}_{leg}_dot"] += list(rates[f"rate_{leg}"][i])
             rows[f"contact_{leg}"] += list(out[f"contact_{leg}"].ravel().astype(int))
             rows[f"leg_length_{leg}"] += list(out[f"leg_length_{leg}"].ravel())
             rows[f"leg_length_rate_{leg}"] += list(out[f"leg_length_rate_{leg}"].ravel())
-            rows[f"tau_{leg}"] += list(U[j])
+            for name in tl.inputs[leg]:
+                rows[name] += list(U[inputs.index(name)])
             rows[f"leg_force_{leg}"] += list(out[f"leg_force_{leg}"].ravel())
-            rows[f"grf_{leg}_{h}"] += list(out[f"grf_{leg}"][0])
-            rows[f"grf_{leg}_{v}"] += list(out[f"grf_{leg}"][1])
-            rows[f"foot_{leg}_{h}"] += list(out[f"foot_{leg}"][0])
-            rows[f"foot_{leg}_{v}"] += list(out[f"foot_{leg}"][1])
-            rows[f"hip_{leg}_{h}"] += list(out[f"hip_{leg}"][0])
-            rows[f"hip_{leg}_{v}"] += list(out[f"hip_{leg}"][1])
+            for i, a in enumerate(tl.axes):
+                rows[f"grf_{leg}_{a}"] += list(out[f"grf_{leg}"][i])
+                rows[f"foot_{leg}_{a}"] += list(out[f"foot_{leg}"][i])
+                rows[f"hip_{leg}_{a}"] += list(out[f"hip_{leg}"][i])
             rows[f"hip_power_{leg}"] += list(out[f"hip_power_{leg}"].ravel())
-        rows["com_" + h] += list(out["com"][0])
-        rows["com_" + v] += list(out["com"][1])
+        for i, a in enumerate(tl.axes):
+            rows[f"com_{a}"] += list(out["com"][i])
     return {k: np.array(vv) for k, vv in rows.items()}
 
 
@@ -288,8 +376,7 @@ class Quadruped(Backend):
         n = problem["search"]["intervals"]
         if not n:
             return None
-        phases = quadruped_setup(problem).settings.sequence(
-            coronal_model() if problem.model == "quadruped_coronal" else sagittal_model())
+        phases = quadruped_setup(problem).settings.sequence(model_of(problem))
         return {j: np.full(n, 1.0 / n) for j in range(len(phases))}
 
     def mesh_size(self, ocp) -> list[int]:
@@ -303,6 +390,14 @@ class Quadruped(Backend):
 
     def guess_of_shape(self, ocp, shape):
         return ocp.guess(shape)
+
+    def cold_guesses(self, ocp, starts: int, seed: int) -> list[np.ndarray]:
+        """The base class's guesses; with ``gait.guess = "sagittal"`` (3D) the first is the mapped
+        optimum of the sagittal equivalent (:func:`start_from_sagittal`)."""
+        out = super().cold_guesses(ocp, starts, seed)
+        if out and ocp.problem["gait"].get("guess") == "sagittal":
+            out[0] = start_from_sagittal(ocp)[0]
+        return out
 
     def warm_guess(self, ocp, solution):
         return ocp.guess_from_result(solution.result)

@@ -128,7 +128,7 @@ from spacegaits_ocp.transcription.quadruped.guess import (
     shape_durations,
 )
 from spacegaits_ocp.transcription.quadruped.result import QuadrupedGaitResult
-from spacegaits_ocp.transcription.quadruped.settings import QuadrupedGaitSettings
+from spacegaits_ocp.transcription.quadruped.settings import QuadrupedGaitSettings, mirrored_halves
 
 #: Parameter roles folded into the compiled interval Functions as constants: the robot's
 #: mass properties and friction.  Design (stiffness, damping, rest lengths, half distance),
@@ -411,20 +411,8 @@ class QuadrupedGaitOCP:
 
         # ----- symmetric half strides
         if s.symmetric:
-            n = len(self.sequence)
-            legs = self.model.legs
-
-            def mirrored(j, perm):
-                flags = dict(zip(legs, self.model.stance_flags(self.sequence[j])))
-                return tuple(flags[perm[leg]] for leg in legs)
-
-            ok = n % 2 == 0 and any(
-                all(mirrored(j, perm) == self.model.stance_flags(self.sequence[j + n // 2]) for j in range(n // 2))
-                for perm in self.model.mirrors.values())
-            if not ok:
-                raise InputError(self.source, "symmetric", self.sequence,
-                                 "a sequence whose second half is its first with the legs swapped")
-            half = n // 2
+            mirrored_halves(self.model, self.sequence, self.source, key="symmetric")
+            half = len(self.sequence) // 2
             nlp.constraint("symmetric_durations", ocp.durations[:half] - ocp.durations[half:], 0, 0, scale=0.01)
 
         # ----- 3D: the problem is invariant to a sideways translation; fixing y(0) removes it

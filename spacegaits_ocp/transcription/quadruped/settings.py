@@ -59,6 +59,33 @@ SPEED_BOUNDS = (0.1, 5.0)
 SEED_DESIGN_START = (6000.0, 0.25, 0.20)
 
 
+def mirrored_halves(model, sequence: list[str], source: str = "command line", key: str = "symmetric") -> dict:
+    """The leg exchange of ``model.mirrors`` that maps the first half of ``sequence`` onto its second
+    half (phase j + n/2 has the contacts of phase j with the legs exchanged); a sequence with no
+    such mirror raises :class:`InputError`.
+
+    Parameters
+    ----------
+    model : Quadruped3DModel
+        A model with ``legs``, ``stance_flags(name)`` and ``mirrors`` ({name: {leg: leg}}).
+    sequence : list of str
+        Phase names of one stride.
+    """
+    n = len(sequence)
+    legs = model.legs
+
+    def mirrored(j, perm):
+        flags = dict(zip(legs, model.stance_flags(sequence[j])))
+        return tuple(flags[perm[leg]] for leg in legs)
+
+    if n % 2 == 0:
+        for perm in model.mirrors.values():
+            if all(mirrored(j, perm) == model.stance_flags(sequence[j + n // 2]) for j in range(n // 2)):
+                return perm
+    raise InputError(source, key, list(sequence), "a sequence whose second half is its first with the legs swapped "
+                     "(" + ", ".join(model.mirrors) + ")")
+
+
 @dataclass
 class QuadrupedGaitSettings:
     """Settings of one quadruped gait problem (defaults: the seed's section 5.4).
@@ -254,4 +281,5 @@ __all__ = [
     "SPEED_BOUNDS",
     "STIFFNESS_BOUNDS",
     "QuadrupedGaitSettings",
+    "mirrored_halves",
 ]

@@ -1,0 +1,152 @@
+"""Every shipped 3D quadruped problem solved through the shared driver and written as a result
+directory; the files are checked against the physics.
+
+Each problem is solved once per session (``spacegaits solve``'s path: :func:`solve_and_write`);
+one of them keeps its two figures.  The checks: IPOPT and every check of the back end pass, the
+Hildebrand class of the optimum is the gait of its contact sequence, the mean ground reaction
+force over the periodic stride carries the weight (and no net horizontal force), the written
+solution.json chains its phases through the model's own transition maps, ``spacegaits classify
+RESULT_DIR`` names the same gait, and the 3D bound costs no more than its sagittal equivalent
+mapped onto the 3D robot.  The 3D interval kernels take minutes to compile (or the SX virtual
+machine minutes to solve with), so the solves are ``slow``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spacegaits_ocp import cli
+from spacegaits_ocp.problem import load
+from spacegaits_ocp.records import solve_and_write
+from spacegaits_ocp.records.quadruped import load_result
+
+ROOT = Path(__file__).parent.parent
+SHIPPED_3D = sorted((ROOT / "problems").glob("quadruped3d_*.toml"))
+PLOTTED = "quadruped3d_earth_bound"
+#: The Hildebrand class of each shipped sequence's optimum.
+GAIT_OF_SEQUENCE = {"bound": "bound", "pace": "pace", "pronk": "pronk"}
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory):
+    """``solved(name) -> (result, summary, result_dir)``, each shipped 3D problem solved once."""
+    cache: dict = {}
+    base = tmp_path_factory.mktemp("quadruped3d")
+
+    def get(name: str):
+        if name not in cache:
+            out = base / name
+            result, summary = solve_and_write(load(ROOT / "problems" / f"{name}.toml"), out,
+                                              plots="default" if name == PLOTTED else "none", progress=None)
+            cache[name] = (result, summary, out)
+        return cache[name]
+
+    return get
+
+
+def _table(out: Path) -> dict:
+    with open(out / "trajectory.csv") as fh:
+        rows = list(csv.reader(fh))
+    header = rows[0]
+    return {c: np.array([r[i] for r in rows[1:]], dtype=object if c == "phase" else float)
+            for i, c in enumerate(header)}
+
+
+@pytest.mark.parametrize("name", [p.stem for p in SHIPPED_3D])
+def test_shipped_3d_problem_converges_passes_every_check_and_is_its_gait(solved, name):
+    result, s, _ = solved(name)
+    assert result.success, s["reason"]
+    assert s["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    for check in s["checks"].values():
+        assert check["passed"], check
+    h = s["hildebrand"]
+    gait = load(ROOT / "problems" / f"{name}.toml")["gait"]["sequence"]
+    assert h["gait"] == GAIT_OF_SEQUENCE[gait], h
+    assert set(h["duty_factor"]) == {"LH", "LF", "RH", "RF"}
+    for v in h["duty_factor"].values():
+        assert 0.0 < v < 1.0
+    # a mirrored pair shares its duty factor (the pace's halves are mirrored left-right; the
+    # bound's and pronk's left and right legs land together)
+    assert h["duty_factor"]["LH"] == pytest.approx(h["duty_factor"]["RH" if gait != "pace" else "RF"], abs=1e-3)
+    assert s["gait"]["speed"] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("name", [p.stem for p in SHIPPED_3D])
+def test_ground_forces_carry_the_weight_over_the_stride(solved, name):
+    """Periodic motion: the stride-mean ground reaction force is the weight m_t g, vertical (no
+    net force along or across the ground), from the trajectory.csv columns."""
+    result, s, out = solved(name)
+    tab = _table(out)
+    W = result.solution.ocp.weight
+    T = s["gait"]["stride_time"]
+    total = np.zeros(3)
+    for ph in dict.fromkeys(tab["phase"]):
+        rows = tab["phase"] == ph
+        # a phase name may recur in the stride: integrate each of its runs separately
+        idx = np.flatnonzero(rows)
+        for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
+            t = tab["t"][run]
+            for i, a in enumerate("xyz"):
+                f = sum(tab[f"grf_{leg}_{a}"][run] for leg in ("LH", "LF", "RH", "RF"))
+                total[i] += np.trapezoid(f, t)
+    mean = total / T
+    assert mean[2] == pytest.approx(W, rel=2e-3)
+    assert abs(mean[0]) < 2e-3 * W and abs(mean[1]) < 2e-3 * W
+
+
+def test_3d_result_directory_columns_figures_and_solution_round_trip(solved):
+    _, s, out = solved(PLOTTED)
+    tab = _table(out)
+    for col in ("x", "y", "z", "roll", "pitch", "yaw", "yaw_dot", "gamma_LH", "delta_RF_dot", "contact_LF",
+                "tau_LH_fa", "tau_RF_side", "leg_force_RH", "grf_LF_z", "foot_RF_y", "hip_LH_z", "com_z"):
+        assert col in tab
+    assert {c["name"] for c in s["trajectory_columns"]} == set(tab)
+    # the contact flags are the phase names' feet
+    for leg in ("LH", "LF", "RH", "RF"):
+        in_name = np.array([leg in str(p).split("_") for p in tab["phase"]])
+        np.testing.assert_array_equal(tab[f"contact_{leg}"] > 0.5, in_name)
+    assert tab["t"][-1] == pytest.approx(s["gait"]["stride_time"])
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert pngs == ["footfall.png", "stride_perspective.png"] and s["files"][-2:] == pngs
+    for png in pngs:
+        assert (out / png).stat().st_size > 5000
+    rec = load_result(out)
+    model = rec.virtual_leg_model()
+    n = len(rec.phases)
+    assert rec.model == "quadruped_3d" and rec.sequence == ["LH_RH", "flight", "LF_RF", "flight"]
+    assert rec.model_parameters().w == pytest.approx(0.125)
+    for j, ph in enumerate(rec.phases):
+        nxt = rec.phases[(j + 1) % n]
+        x_post = np.array(model.transition(ph.name, nxt.name).map(x=ph.X[:, -1], p=ph.p)["x_post"]).ravel()
+        if j == n - 1:
+            x_post[0] -= rec.stride_length
+        np.testing.assert_allclose(x_post, nxt.X[:, 0], atol=1e-7)
+    assert np.shape(rec.touchdown_angles["LF"]) == (2,)
+
+
+def test_classify_names_the_3d_result_as_its_summary_does(solved, capsys):
+    _, s, out = solved(PLOTTED)
+    assert cli.main(["classify", str(out)]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["gait"] == s["hildebrand"]["gait"] == "bound"
+    for leg, v in s["hildebrand"]["duty_factor"].items():
+        assert printed["duty_factor"][leg] == pytest.approx(v, abs=2e-3)
+
+
+def test_3d_bound_costs_no_more_than_its_sagittal_equivalent(solved):
+    """The sagittal optimum of the equivalent robot, mapped onto the 3D one, is a feasible 3D
+    stride with half its J1 (two motors share a VLeg's torque): the 3D optimum is not above it."""
+    from spacegaits_ocp.transcription.quadruped.sagittal_start import sagittal_equivalent
+
+    result, s, _ = solved("quadruped3d_moon_bound")
+    planar = sagittal_equivalent(result.solution.ocp)
+    res2 = planar.solve()
+    assert res2.success, res2.status
+    assert s["costs"]["J1"] <= 0.5 * res2.costs["J1"] * (1 + 1e-6)
