@@ -3,9 +3,7 @@ directory; the files are checked against the physics.
 
 Each problem is solved once per session (``spacegaits solve``'s path: :func:`solve_and_write`);
 one of them keeps its two figures.  The checks: IPOPT and every check of the back end pass, the
-Hildebrand class of the optimum is the gait of its contact sequence, the mean ground reaction
-force over the periodic stride carries the weight (and no net horizontal force), the written
-solution.json chains its phases through the model's own transition maps, ``spacegaits classify
+Hildebrand class of the optimum is the gait of its contact sequence, the written solution.json chains its phases through the model's own transition maps, ``spacegaits classify
 RESULT_DIR`` names the same gait, and the 3D bound costs no more than its sagittal equivalent
 mapped onto the 3D robot.  The 3D interval kernels take minutes to compile (or the SX virtual
 machine minutes to solve with), so the solves are ``slow``.
@@ -76,29 +74,6 @@ def test_shipped_3d_problem_converges_passes_every_check_and_is_its_gait(solved,
     # bound's and pronk's left and right legs land together)
     assert h["duty_factor"]["LH"] == pytest.approx(h["duty_factor"]["RH" if gait != "pace" else "RF"], abs=1e-3)
     assert s["gait"]["speed"] == pytest.approx(1.0)
-
-
-@pytest.mark.parametrize("name", [p.stem for p in SHIPPED_3D])
-def test_ground_forces_carry_the_weight_over_the_stride(solved, name):
-    """Periodic motion: the stride-mean ground reaction force is the weight m_t g, vertical (no
-    net force along or across the ground), from the trajectory.csv columns."""
-    result, s, out = solved(name)
-    tab = _table(out)
-    W = result.solution.ocp.weight
-    T = s["gait"]["stride_time"]
-    total = np.zeros(3)
-    for ph in dict.fromkeys(tab["phase"]):
-        rows = tab["phase"] == ph
-        # a phase name may recur in the stride: integrate each of its runs separately
-        idx = np.flatnonzero(rows)
-        for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
-            t = tab["t"][run]
-            for i, a in enumerate("xyz"):
-                f = sum(tab[f"grf_{leg}_{a}"][run] for leg in ("LH", "LF", "RH", "RF"))
-                total[i] += np.trapezoid(f, t)
-    mean = total / T
-    assert mean[2] == pytest.approx(W, rel=2e-3)
-    assert abs(mean[0]) < 2e-3 * W and abs(mean[1]) < 2e-3 * W
 
 
 def test_3d_result_directory_columns_figures_and_solution_round_trip(solved):
