@@ -128,3 +128,11 @@ def test_figures_and_solution_json(written):
             x_post[0] -= rec.stride_length
         np.testing.assert_allclose(x_post, nxt.X[:, 0], atol=1e-7)
     assert np.shape(rec.touchdown_angles["LF"]) == (2,) and np.shape(rec.liftoff_angles["LH"]) == (2,)
+
+
+@pytest.mark.parametrize("command", ["simulate", "animate"])
+def test_simulate_and_animate_refuse_a_3d_result_with_exit_2(written, capsys, command):
+    out = written[0]
+    assert cli.main([command, str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "quadruped_3d" in err and "not" in err and "Traceback" not in err

@@ -27,6 +27,7 @@ from spacegaits_ocp.plots.animation import (
 from spacegaits_ocp.plots.biped import read_trajectory_csv
 from spacegaits_ocp.problem import MODELS
 from spacegaits_ocp.records.quadruped import load_result
+from spacegaits_ocp.records.simulation import NOT_SIMULATED
 from spacegaits_ocp.simulate.quadruped.run import terrain_profile
 from spacegaits_ocp.terrain.files import load_terrain
 
@@ -77,8 +78,10 @@ def animate_result(result_dir, out_dir=None, simulation_dir=None, cycles: int = 
     out = Path(out_dir) if out_dir is not None else result_dir
     summary = _json(result_dir / "summary.json")
     model = summary.get("model")
-    if model not in MODELS:
-        raise InputError(str(result_dir / "summary.json"), "model", model, ", ".join(repr(m) for m in MODELS))
+    if model not in MODELS or model in NOT_SIMULATED:
+        raise InputError(str(result_dir / "summary.json"), "model", model,
+                         ", ".join(repr(m) for m in MODELS if m not in NOT_SIMULATED) + " (the 3D quadruped is "
+                         "not animated yet)")
     traj = _table(result_dir / "trajectory.csv")
     title = f"{summary.get('problem', result_dir.name)}"
     written = {}

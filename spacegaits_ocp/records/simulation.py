@@ -23,6 +23,10 @@ from spacegaits_ocp.shipped import resolve_terrain
 SOURCE = "command line"
 
 
+#: Models of problem files whose results have no simulator yet.
+NOT_SIMULATED = ("quadruped_3d",)
+
+
 def result_model(result_dir: Path) -> str:
     """``summary.json``'s ``model`` of a result directory (InputError when it is not one)."""
     result_dir = Path(result_dir)
@@ -37,8 +41,9 @@ def result_model(result_dir: Path) -> str:
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise InputError(str(file), "JSON", str(err), "a summary.json written by spacegaits solve") from None
     model = data.get("model") if isinstance(data, dict) else None
-    if model not in MODELS:
-        raise InputError(str(file), "model", model, "'biped', 'quadruped_sagittal' or 'quadruped_coronal'")
+    if model not in MODELS or model in NOT_SIMULATED:
+        raise InputError(str(file), "model", model, "'biped', 'quadruped_sagittal' or 'quadruped_coronal' (the 3D "
+                         "quadruped is not simulated yet)")
     return model
 
 
