@@ -648,8 +648,8 @@ def _quadruped_3d_schema() -> dict[str, dict[str, Key]]:
     gait["guess"] = Key(str, "default", doc="first guess of the multistart: 'default' the SLIP-like guess; "
                         "'sagittal' the optimum of the sagittal equivalent (each VLeg a pair of these legs: twice "
                         "their mass, inertia, stiffness, damping and torque bound; pitch inertia I_pitch) on the "
-                        "same mesh, solved first and mapped onto the 3D robot (left-right symmetric); needs a "
-                        "sequence of pair phases flight, LH_RH, LF_RF, LH_LF_RH_RF (bound, pronk)",
+                        "same mesh, solved first and mapped onto the 3D robot (left-right symmetric), with IPOPT's warm-start "
+                        "options; needs a sequence of pair phases flight, LH_RH, LF_RF, LH_LF_RH_RF (bound, pronk)",
                         choices=("default", "sagittal"))
     schema["actuators"]["torque_max"] = Key(float, 15.0, "N m", "bound on |tau| of each hip motor (two per "
                                             "leg: fore-aft and sideways; half the VLeg's 30)", lo=0.0,

@@ -383,7 +383,10 @@ class Quadruped(Backend):
         return [len(st.fractions) for st in ocp.ocp.setups]
 
     def ipopt_options(self, ocp, warm):
-        return ocp.ipopt_options(warm=warm)
+        """The NLP's options; a 3D file started from its sagittal equivalent (``gait.guess =
+        "sagittal"``) gets the warm-start options for its first guess too: that guess is a
+        solution, which a default initial barrier would first pull away from."""
+        return ocp.ipopt_options(warm=warm or ocp.problem["gait"].get("guess") == "sagittal")
 
     def expand(self, ocp) -> bool:
         return False
