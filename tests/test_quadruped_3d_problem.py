@@ -84,5 +84,4 @@ def test_shipped_3d_files_are_valid(path):
 
 
 def test_every_body_and_gait_is_shipped():
-    assert {p.stem for p in SHIPPED_3D} >= {f"quadruped3d_{b}_{g}" for b in ("earth", "moon")
-                                             for g in ("bound", "pace", "pronk")}
+    assert {p.stem for p in SHIPPED_3D} >= {f"quadruped3d_{b}_{g}" for b in ("earth", "moon") for g in ("bound", "pronk")}

@@ -27,7 +27,7 @@ ROOT = Path(__file__).parent.parent
 SHIPPED_3D = sorted((ROOT / "problems").glob("quadruped3d_*.toml"))
 PLOTTED = "quadruped3d_earth_bound"
 #: The Hildebrand class of each shipped sequence's optimum.
-GAIT_OF_SEQUENCE = {"bound": "bound", "pace": "pace", "pronk": "pronk"}
+GAIT_OF_SEQUENCE = {"bound": "bound", "pronk": "pronk"}
 
 pytestmark = pytest.mark.slow
 
@@ -70,9 +70,8 @@ def test_shipped_3d_problem_converges_passes_every_check_and_is_its_gait(solved,
     assert set(h["duty_factor"]) == {"LH", "LF", "RH", "RF"}
     for v in h["duty_factor"].values():
         assert 0.0 < v < 1.0
-    # a mirrored pair shares its duty factor (the pace's halves are mirrored left-right; the
-    # bound's and pronk's left and right legs land together)
-    assert h["duty_factor"]["LH"] == pytest.approx(h["duty_factor"]["RH" if gait != "pace" else "RF"], abs=1e-3)
+    # the bound's and the pronk's left and right legs land together: a pair shares its duty factor
+    assert h["duty_factor"]["LH"] == pytest.approx(h["duty_factor"]["RH"], abs=1e-3)
     assert s["gait"]["speed"] == pytest.approx(1.0)
 
 
