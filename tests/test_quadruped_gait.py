@@ -358,3 +358,26 @@ def test_seeded_random_guesses_differ_and_converge():
     res = ocp.solve(w_c)
     assert res.success, res.status
     assert res.cost < 1e-10
+
+
+def test_a_stride_the_integrator_cannot_follow_fails_its_checks_with_the_reason():
+    """An unphysical iterate (a failed solve's) is reported as failed checks naming the phase,
+    not as a traceback; the phases that integrate keep their numbers."""
+    import dataclasses
+
+    from spacegaits_ocp.solve.checks.quadruped import check_stride
+
+    ocp, res = solved("bound_fixed")
+    tol = {"state_tolerance": 1e-4, "energy_tolerance": 1e-6, "force_tolerance": 1e-3}
+    assert all(c.passed for c in check_stride(ocp, res, tol).checks.values())
+    broken = res.phases[1]
+    X = broken.X.copy()
+    X[:, 0] = np.nan
+    bad = dataclasses.replace(res, phases=[res.phases[0], dataclasses.replace(broken, X=X), *res.phases[2:]])
+    report = check_stride(ocp, bad, tol)
+    assert not report.checks["reintegration"].passed
+    assert not report.checks["passive_energy"].passed
+    assert f"integration failed in {broken.prefix}" in report.checks["reintegration"].note
+    per_phase = report.details["checks_per_phase"]
+    assert per_phase[1]["compared"] == "integration failed"
+    assert per_phase[0]["reintegration_error"] < 1e-4

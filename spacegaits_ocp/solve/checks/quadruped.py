@@ -44,6 +44,12 @@ def body_rows(ph, n_body: int = 3) -> np.ndarray:
     return np.r_[0:n_body, nq:nq + n_body]
 
 
+def _last_line(err: Exception) -> str:
+    """The last line of an integrator's error message (CasADi's names the failure there)."""
+    text = str(err).strip()
+    return text.splitlines()[-1] if text else type(err).__name__
+
+
 def check_stride(ocp, res, tolerances: dict) -> CheckReport:
     """Re-integrate every phase with its optimal torques, check passive energy and stance forces.
 
@@ -59,12 +65,22 @@ def check_stride(ocp, res, tolerances: dict) -> CheckReport:
     ic = ocp.names.index("c")
     per_phase, local, worst_force = [], [], 0.0
     worst_state, worst_energy = 0.0, 0.0
-    dense = []
-    for ph, v in zip(ocp.phases, res.phases):
+    dense, failed = [], []
+    for j, (ph, v) in enumerate(zip(ocp.phases, res.phases)):
         rhs = phase_rhs(ph, massless, ocp.model.body_coordinates)
         rows = body_rows(ph, ocp.model.body_coordinates) if (massless and ph.airborne_legs) else np.arange(ph.nx)
-        ri = reintegrate(rhs, v.mesh_times, v.X, v.collocation_times, v.Xc, v.U, v.p)
-        dense.append((ri, rhs))
+        try:
+            ri = reintegrate(rhs, v.mesh_times, v.X, v.collocation_times, v.Xc, v.U, v.p)
+        except RuntimeError as err:
+            # the integrator cannot follow the stride (e.g. an unphysical iterate of a failed
+            # solve): the re-integration check fails and says where, the other phases go on
+            failed.append(f"{v.prefix}: {_last_line(err)}")
+            worst_state = worst_energy = float("inf")
+            per_phase.append({"phase": v.prefix, "reintegration_error": float("inf"), "passive_energy_drift": None,
+                              "compared": "integration failed"})
+            local.append(np.full(v.U.shape[1], np.inf))
+            continue
+        dense.append((j, ph, v, ri, rhs))
         if len(rows) < ph.nx:
             # massless airborne leg: compare the body states (at the mesh points, integrating
             # the whole phase from x(0); interval-local errors on the body rows)
@@ -81,14 +97,18 @@ def check_stride(ocp, res, tolerances: dict) -> CheckReport:
         # passive energy: c = 0, tau = 0 from the phase's collocated start
         p0 = v.p.copy()
         p0[ic] = 0.0
-        _, X = integrate_passive(rhs, v.X[:, 0], v.duration, ph.nu, p0, samples=50)
+        try:
+            _, X = integrate_passive(rhs, v.X[:, 0], v.duration, ph.nu, p0, samples=50)
+        except RuntimeError as err:
+            failed.append(f"{v.prefix} (passive): {_last_line(err)}")
+            X = np.full((ph.nx, 2), np.nan)
         E = []
         for x in X.T:
             e = ph.energy(x=x, p=p0)
             E.append(float(e["kinetic"]) + float(e["potential_gravity"]) + float(e["potential_spring"]))
         E = np.array(E)
         scale = max(abs(E[0]), 1e-12)
-        drift = float(np.max(np.abs(E - E[0])) / scale)
+        drift = float(np.max(np.abs(E - E[0])) / scale) if np.all(np.isfinite(E)) else float("inf")
         worst_state = max(worst_state, glob)
         worst_energy = max(worst_energy, drift)
         per_phase.append({"phase": v.prefix, "reintegration_error": glob, "passive_energy_drift": drift,
@@ -96,12 +116,13 @@ def check_stride(ocp, res, tolerances: dict) -> CheckReport:
         local.append(np.asarray(loc))
     note = ("massless legs: airborne leg angles are placed, not integrated; body states compared"
             if massless else "")
+    failures = "".join(f"; integration failed in {f}" for f in failed)
     checks = {
         "reintegration": Check("reintegration", worst_state, tolerances["state_tolerance"], "m, rad, m/s, rad/s",
                                "CVODES (tolerance 1e-13) per phase with the optimal piecewise-constant torques; "
-                               + note),
+                               + note + failures),
         "passive_energy": Check("passive_energy", worst_energy, tolerances["energy_tolerance"], "-",
-                                "relative drift of T + V, c = 0 and tau = 0, each phase from its start"),
+                                "relative drift of T + V, c = 0 and tau = 0, each phase from its start" + failures),
         "dense_leg_force": Check("dense_leg_force", worst_force, tolerances["force_tolerance"], "-",
                                  "most negative axial stance force on the dense grid / weight"),
     }
@@ -116,9 +137,9 @@ def margins(ocp, res, dense) -> dict:
     ----------
     ocp : QuadrupedGaitOCP
     res : QuadrupedGaitResult
-    dense : list of (Reintegration, casadi.Function)
-        One per phase: its re-integration (``t_dense``, ``x_dense``, ``u_dense``) and the
-        ``rhs(x, u, p)`` it integrated (:func:`phase_rhs`).
+    dense : list of (int, Phase, PhaseValues, Reintegration, casadi.Function)
+        One per re-integrated phase: its index, phase, values, re-integration (``t_dense``,
+        ``x_dense``, ``u_dense``) and the ``rhs(x, u, p)`` it integrated (:func:`phase_rhs`).
 
     Returns
     -------
@@ -136,7 +157,7 @@ def margins(ocp, res, dense) -> dict:
     mu, W = ocp.value("friction"), ocp.weight
     use, n_min, gap = [], [], []
     durations = np.array([v.duration for v in res.phases])
-    for j, (ph, v, (ri, rhs)) in enumerate(zip(ocp.phases, res.phases, dense)):
+    for j, ph, v, ri, rhs in dense:
         n = ri.x_dense.shape[1]
         frac = (ri.t_dense - v.mesh_times[0]) / v.duration
         P = np.tile(v.p[:, None], n)
