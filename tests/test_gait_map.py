@@ -68,6 +68,7 @@ def _read(path):
         return list(csv.DictReader(fh))
 
 
+@pytest.mark.slow  # a study (a dozen solves of the map): run with -m slow
 def test_a_reduced_map_is_solved_ranked_and_keeps_failed_and_unsolved_cases(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
     kw = {"bodies": ["Moon"], "speeds": (0.5, 1.0), "sequences": ("bound", "pronk"), "changes": COARSE,

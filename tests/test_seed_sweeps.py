@@ -38,6 +38,7 @@ def test_quadruped_parts_are_registered_with_their_results_directory():
     assert DEFAULT_RESULTS["fig2"] == "results/biped"
 
 
+@pytest.mark.slow  # a study (solves on several gravities): run with -m slow
 def test_reduced_gravity_study_writes_tables_trends_and_keeps_unsolved_cases(tmp_path):
     rows = run_study("gravity", tmp_path, grid=GRID, changes=COARSE, progress=None)
     for ext in ("csv", "md", "png"):
