@@ -133,7 +133,7 @@ def constraint_jacobian_kernel(F: ca.Function, library=None) -> ca.Function:
     JF = ca.external(f"jac_{F.name()}", str(library)) if library is not None else F.jacobian()
     names_in = [F.name_in(i) for i in range(F.n_in())]
     names_out = [F.name_out(j) for j in range(F.n_out())]
-    z = [ca.MX.sym(name, F.sparsity_in(i)) for i, name in enumerate(names_in)]
+    z = _inputs(F)
     res = JF.call(dict(zip(names_in, z)))
     J = ca.blockcat([[res[f"jac_{o}_{a}"] for a in names_in] for o in names_out])
     return ca.Function(f"jacobian_{F.name()}", z, [J], names_in, ["jac"])
@@ -155,7 +155,7 @@ def lagrangian_hessian_kernel(F: ca.Function, library=None, gradient: bool = Fal
           else hessian_jacobian_of_reverse(F))
     names_in = [F.name_in(i) for i in range(F.n_in())]
     names_out = [F.name_out(j) for j in range(F.n_out())]
-    z = [ca.MX.sym(name, F.sparsity_in(i)) for i, name in enumerate(names_in)]
+    z = _inputs(F)
     ybar = [ca.MX.sym("adj_" + name, F.sparsity_out(j)) for j, name in enumerate(names_out)]
     args = {name: v for name, v in zip(names_in, z)}
     args.update({"adj_" + name: v for name, v in zip(names_out, ybar)})
@@ -238,14 +238,18 @@ class Composition:
             y += ca.mtimes(part.outputs, ca.vertcat(*part.function.call(part.arguments(zv))))
         return y
 
+    def _per_function(self, make) -> dict[int, ca.Function]:
+        """``make(part)`` once for each distinct point Function of the parts (they share one), by id."""
+        return {id(part.function): make(part) for part in {id(p.function): p for p in self.parts}.values()}
+
     def jacobian_kernel(self, F: ca.Function) -> ca.Function:
         """As :func:`constraint_jacobian_kernel` of F."""
         z = _inputs(F)
         zv = ca.vertcat(*z)
         J = ca.MX(self.linear)
+        kernels = self._per_function(lambda part: constraint_jacobian_kernel(part.function, part.library))
         for part in self.parts:
-            Jc = constraint_jacobian_kernel(part.function, part.library)
-            J += ca.mtimes([part.outputs, Jc(*part.arguments(zv)), part.inputs])
+            J += ca.mtimes([part.outputs, kernels[id(part.function)](*part.arguments(zv)), part.inputs])
         return ca.Function(f"jacobian_{F.name()}", z, [J], [F.name_in(i) for i in range(F.n_in())], ["jac"])
 
     def hessian_kernel(self, F: ca.Function, gradient: bool) -> ca.Function:
@@ -256,12 +260,14 @@ class Composition:
         zv, yv = ca.vertcat(*z), ca.vertcat(*[ca.vec(b) for b in ybar])
         H = ca.MX(zv.numel(), zv.numel())
         grad = ca.mtimes(self.linear.T, yv)
+        kernels = self._per_function(lambda part: lagrangian_hessian_kernel(part.function, part.library,
+                                                                          gradient=gradient, upper=False))
         for part in self.parts:
             f = part.function
-            Hc, gc = lagrangian_hessian_kernel(f, part.library, gradient=True, upper=False)(
-                *part.arguments(zv), *_split(f, ca.mtimes(part.outputs.T, yv), outputs=True))
-            H += ca.mtimes([part.inputs.T, Hc, part.inputs])
-            grad += ca.mtimes(part.inputs.T, gc)
+            out = kernels[id(f)](*part.arguments(zv), *_split(f, ca.mtimes(part.outputs.T, yv), outputs=True))
+            H += ca.mtimes([part.inputs.T, out[0] if gradient else out, part.inputs])
+            if gradient:
+                grad += ca.mtimes(part.inputs.T, out[1])
         outs, out_names = [ca.triu(H)], ["hess"]
         if gradient:
             outs.append(grad)
