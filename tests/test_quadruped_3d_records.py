@@ -11,17 +11,16 @@ fast (no 3D kernel is compiled and no 3D IPOPT solver built).
 
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from quadruped3d_results import assert_bound_figures_and_record, read_trajectory
 
 from spacegaits_ocp import cli
 from spacegaits_ocp.problem import load
 from spacegaits_ocp.records import write_result
-from spacegaits_ocp.records.quadruped import load_result
 from spacegaits_ocp.solve import backend_for
 from spacegaits_ocp.solve.backends.quadruped import trajectory_table
 from spacegaits_ocp.solve.result import SolveResult
@@ -57,16 +56,11 @@ def written(tmp_path_factory):
     return out, summary, ocp, (planar_ocp, planar)
 
 
-def _table(out: Path) -> dict:
-    with open(out / "trajectory.csv") as fh:
-        rows = list(csv.reader(fh))
-    return {c: np.array([r[i] for r in rows[1:]], dtype=object if c == "phase" else float)
-            for i, c in enumerate(rows[0])}
 
 
 def test_contacts_forces_and_costs_of_the_written_stride(written):
     out, s, ocp, (planar_ocp, planar) = written
-    tab = _table(out)
+    tab = read_trajectory(out)
     assert {c["name"] for c in s["trajectory_columns"]} == set(tab)
     for leg in LEGS:
         in_name = np.array([leg in str(p).split("_") for p in tab["phase"]])
@@ -112,22 +106,7 @@ def test_hildebrand_class_and_classify_of_the_result_directory(written, capsys):
 
 def test_figures_and_solution_json(written):
     out, s, _, _ = written
-    pngs = sorted(p.name for p in out.glob("*.png"))
-    assert pngs == ["footfall.png", "stride_perspective.png"] and sorted(s["files"][-2:]) == pngs
-    for png in pngs:
-        assert (out / png).stat().st_size > 3000
-    rec = load_result(out)
-    assert rec.model == "quadruped_3d" and rec.sequence == ["LH_RH", "flight", "LF_RF", "flight"]
-    assert rec.model_parameters().w == pytest.approx(0.125) and rec.durations.sum() == pytest.approx(rec.stride_time)
-    model = rec.virtual_leg_model()
-    n = len(rec.phases)
-    for j, ph in enumerate(rec.phases):
-        nxt = rec.phases[(j + 1) % n]
-        x_post = np.array(model.transition(ph.name, nxt.name).map(x=ph.X[:, -1], p=ph.p)["x_post"]).ravel()
-        if j == n - 1:
-            x_post[0] -= rec.stride_length
-        np.testing.assert_allclose(x_post, nxt.X[:, 0], atol=1e-7)
-    assert np.shape(rec.touchdown_angles["LF"]) == (2,) and np.shape(rec.liftoff_angles["LH"]) == (2,)
+    assert_bound_figures_and_record(out, s)
 
 
 @pytest.mark.parametrize("command", ["simulate", "animate"])

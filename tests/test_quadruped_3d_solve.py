@@ -11,17 +11,16 @@ machine minutes to solve with), so the solves are ``slow``.
 
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from quadruped3d_results import assert_bound_figures_and_record, read_trajectory
 
 from spacegaits_ocp import cli
 from spacegaits_ocp.problem import load
 from spacegaits_ocp.records import solve_and_write
-from spacegaits_ocp.records.quadruped import load_result
 
 ROOT = Path(__file__).parent.parent
 SHIPPED_3D = sorted((ROOT / "problems").glob("quadruped3d_*.toml"))
@@ -49,12 +48,6 @@ def solved(tmp_path_factory):
     return get
 
 
-def _table(out: Path) -> dict:
-    with open(out / "trajectory.csv") as fh:
-        rows = list(csv.reader(fh))
-    header = rows[0]
-    return {c: np.array([r[i] for r in rows[1:]], dtype=object if c == "phase" else float)
-            for i, c in enumerate(header)}
 
 
 @pytest.mark.parametrize("name", [p.stem for p in SHIPPED_3D])
@@ -77,7 +70,7 @@ def test_shipped_3d_problem_converges_passes_every_check_and_is_its_gait(solved,
 
 def test_3d_result_directory_columns_figures_and_solution_round_trip(solved):
     _, s, out = solved(PLOTTED)
-    tab = _table(out)
+    tab = read_trajectory(out)
     for col in ("x", "y", "z", "roll", "pitch", "yaw", "yaw_dot", "gamma_LH", "delta_RF_dot", "contact_LF",
                 "tau_LH_fa", "tau_RF_side", "leg_force_RH", "grf_LF_z", "foot_RF_y", "hip_LH_z", "com_z"):
         assert col in tab
@@ -87,22 +80,7 @@ def test_3d_result_directory_columns_figures_and_solution_round_trip(solved):
         in_name = np.array([leg in str(p).split("_") for p in tab["phase"]])
         np.testing.assert_array_equal(tab[f"contact_{leg}"] > 0.5, in_name)
     assert tab["t"][-1] == pytest.approx(s["gait"]["stride_time"])
-    pngs = sorted(p.name for p in out.glob("*.png"))
-    assert pngs == ["footfall.png", "stride_perspective.png"] and sorted(s["files"][-2:]) == pngs
-    for png in pngs:
-        assert (out / png).stat().st_size > 3000
-    rec = load_result(out)
-    model = rec.virtual_leg_model()
-    n = len(rec.phases)
-    assert rec.model == "quadruped_3d" and rec.sequence == ["LH_RH", "flight", "LF_RF", "flight"]
-    assert rec.model_parameters().w == pytest.approx(0.125)
-    for j, ph in enumerate(rec.phases):
-        nxt = rec.phases[(j + 1) % n]
-        x_post = np.array(model.transition(ph.name, nxt.name).map(x=ph.X[:, -1], p=ph.p)["x_post"]).ravel()
-        if j == n - 1:
-            x_post[0] -= rec.stride_length
-        np.testing.assert_allclose(x_post, nxt.X[:, 0], atol=1e-7)
-    assert np.shape(rec.touchdown_angles["LF"]) == (2,)
+    assert_bound_figures_and_record(out, s)
 
 
 def test_classify_names_the_3d_result_as_its_summary_does(solved, capsys):
